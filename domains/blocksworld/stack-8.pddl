@@ -1,0 +1,11 @@
+; Eight cubes on the table, as every NTP task starts; two towers as the goal.
+(define (problem stack-8)
+  (:domain blocksworld)
+  (:objects cube_0 cube_1 cube_2 cube_3 cube_4 cube_5 cube_6 cube_7 - block)
+  (:init (handempty)
+         (ontable cube_0) (ontable cube_1) (ontable cube_2) (ontable cube_3)
+         (ontable cube_4) (ontable cube_5) (ontable cube_6) (ontable cube_7)
+         (clear cube_0) (clear cube_1) (clear cube_2) (clear cube_3)
+         (clear cube_4) (clear cube_5) (clear cube_6) (clear cube_7))
+  (:goal (and (on cube_1 cube_0) (on cube_2 cube_1) (on cube_3 cube_2)
+              (on cube_5 cube_4) (on cube_6 cube_5))))

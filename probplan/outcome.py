@@ -1,0 +1,65 @@
+"""What a planner run ends with, shared by the discrete and the belief planners.
+
+The status names and their exit codes are the CLI contract (docs/cli.md): Fast Downward's
+exit codes, so scripts written for it read ours.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+from probplan import errors
+
+
+class Status(str, Enum):
+    SOLVED = "solved"
+    UNSOLVABLE = "unsolvable"  # a complete search exhausted the reachable space
+    UNSOLVED = "unsolved"  # an incomplete search gave up without a proof
+    TIMEOUT = "timeout"
+    OUT_OF_MEMORY = "out-of-memory"
+    INPUT_ERROR = "input-error"
+    UNSUPPORTED = "unsupported"
+
+    @property
+    def exit_code(self) -> int:
+        return _EXIT_CODES[self]
+
+
+_EXIT_CODES = {
+    Status.SOLVED: errors.EXIT_SOLVED,
+    Status.UNSOLVABLE: errors.EXIT_UNSOLVABLE,
+    Status.UNSOLVED: errors.EXIT_UNSOLVED_INCOMPLETE,
+    Status.TIMEOUT: errors.EXIT_OUT_OF_TIME,
+    Status.OUT_OF_MEMORY: errors.EXIT_OUT_OF_MEMORY,
+    Status.INPUT_ERROR: errors.EXIT_INPUT_ERROR,
+    Status.UNSUPPORTED: errors.EXIT_UNSUPPORTED,
+}
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Resource bounds a search must respect; it polls :meth:`expired` as it goes."""
+
+    deadline: float | None = None  # absolute, on the time.monotonic() clock
+    max_expansions: int | None = None
+
+    @classmethod
+    def from_seconds(cls, seconds: float | None, max_expansions: int | None = None) -> Limits:
+        deadline = None if seconds is None else time.monotonic() + seconds
+        return cls(deadline, max_expansions)
+
+    def expired(self) -> bool:
+        return self.deadline is not None and time.monotonic() >= self.deadline
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    status: Status
+    plan: tuple[int, ...] | None = None  # indices into Task.actions
+    cost: int | None = None
+    expanded: int = 0
+    generated: int = 0
+    statistics: dict[str, Any] = field(default_factory=dict)  # extra counters for --json

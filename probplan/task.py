@@ -1,0 +1,233 @@
+"""The compiled STRIPS task: the one thing grounding hands to the discrete and belief planners.
+
+Atoms are numbered.  Basic atoms (changed by actions) come first, ``0 .. num_basic - 1``;
+derived atoms (heads of axioms, evaluated from the basic atoms of a state) follow.  An
+action has positive and negative preconditions, add and delete effects, conditional
+effects and a non-negative integer cost.  Applying an action deletes first and adds
+second, so an atom both added and deleted ends up true (PDDL semantics).  Conditional
+effects are evaluated on the state before the action.
+
+Axioms are stratified: ``axioms`` is sorted by ``layer``, and an axiom of layer k only
+reads derived atoms negatively if they belong to layers below k.  Derived atoms are the
+least fixpoint of their layer's rules given the lower layers (negation as failure).
+
+Two cached views serve the two planners: :attr:`Task.bits` packs every atom set into a
+Python int (bit i = atom i) for the discrete search, and :attr:`Task.arrays` gives numpy
+index arrays (CSR layout) for the vectorised belief planner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, Iterable, Sequence
+
+if TYPE_CHECKING:  # numpy is imported where the array view is built: start-up time counts
+    import numpy as np
+
+
+@dataclass(frozen=True)
+class ConditionalEffect:
+    condition_pos: tuple[int, ...]
+    condition_neg: tuple[int, ...]
+    add: tuple[int, ...]
+    delete: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Action:
+    name: str  # the plan line, e.g. "(stack a b)"
+    pre_pos: tuple[int, ...]
+    pre_neg: tuple[int, ...]
+    add: tuple[int, ...]
+    delete: tuple[int, ...]
+    conditional: tuple[ConditionalEffect, ...] = ()
+    cost: int = 1
+
+
+@dataclass(frozen=True)
+class Axiom:
+    head: int
+    body_pos: tuple[int, ...]
+    body_neg: tuple[int, ...]
+    layer: int
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    domain_name: str
+    atoms: tuple[str, ...]  # atom i as text, e.g. "(on a b)"
+    num_basic: int
+    init: frozenset[int]  # basic atoms true in the initial state
+    goal_pos: tuple[int, ...]
+    goal_neg: tuple[int, ...]
+    actions: tuple[Action, ...]
+    axioms: tuple[Axiom, ...] = ()
+    has_costs: bool = False  # the problem asks to minimise total-cost
+
+    @property
+    def num_atoms(self) -> int:
+        return len(self.atoms)
+
+    @property
+    def num_layers(self) -> int:
+        return self.axioms[-1].layer + 1 if self.axioms else 0
+
+    @cached_property
+    def atom_index(self) -> dict[str, int]:
+        return {text: i for i, text in enumerate(self.atoms)}
+
+    @cached_property
+    def bits(self) -> BitsetView:
+        return BitsetView.of(self)
+
+    @cached_property
+    def arrays(self) -> ArrayView:
+        return ArrayView.of(self)
+
+    # --- reference semantics, on sets: slow but obviously right, for tests and tools ---
+
+    def derive(self, basic: Iterable[int]) -> frozenset[int]:
+        """The basic atoms plus every derived atom the axioms yield from them."""
+        state = set(basic)
+        for layer in range(self.num_layers):
+            rules = [ax for ax in self.axioms if ax.layer == layer]
+            changed = True
+            while changed:
+                changed = False
+                for ax in rules:
+                    if ax.head not in state and _holds(state, ax.body_pos, ax.body_neg):
+                        state.add(ax.head)
+                        changed = True
+        return frozenset(state)
+
+    def applicable(self, state: frozenset[int], action: Action) -> bool:
+        """Whether ``action`` applies in ``state`` (a state with its derived atoms)."""
+        return _holds(state, action.pre_pos, action.pre_neg)
+
+    def successor(self, state: frozenset[int], action: Action) -> frozenset[int]:
+        """The state (with derived atoms) after applying an applicable action."""
+        added = set(action.add)
+        deleted = set(action.delete)
+        for effect in action.conditional:
+            if _holds(state, effect.condition_pos, effect.condition_neg):
+                added.update(effect.add)
+                deleted.update(effect.delete)
+        basic = {a for a in state if a < self.num_basic}
+        return self.derive((basic - deleted) | added)
+
+    def is_goal(self, state: frozenset[int]) -> bool:
+        return _holds(state, self.goal_pos, self.goal_neg)
+
+    def initial_state(self) -> frozenset[int]:
+        return self.derive(self.init)
+
+
+def _holds(state: frozenset[int] | set[int], pos: Sequence[int], neg: Sequence[int]) -> bool:
+    return all(a in state for a in pos) and not any(a in state for a in neg)
+
+
+def _mask(atoms: Iterable[int]) -> int:
+    mask = 0
+    for a in atoms:
+        mask |= 1 << a
+    return mask
+
+
+@dataclass(frozen=True)
+class BitsetView:
+    """Every atom set of the task as an int: bit i is atom i (derived atoms included)."""
+
+    init: int
+    goal_pos: int
+    goal_neg: int
+    basic: int  # mask of the basic atoms
+    pre_pos: tuple[int, ...]
+    pre_neg: tuple[int, ...]
+    add: tuple[int, ...]
+    delete: tuple[int, ...]
+    # per action: ((condition_pos, condition_neg, add, delete), ...)
+    conditional: tuple[tuple[tuple[int, int, int, int], ...], ...]
+    costs: tuple[int, ...]
+
+    @classmethod
+    def of(cls, task: Task) -> BitsetView:
+        acts = task.actions
+        return cls(
+            init=_mask(task.init),
+            goal_pos=_mask(task.goal_pos),
+            goal_neg=_mask(task.goal_neg),
+            basic=(1 << task.num_basic) - 1,
+            pre_pos=tuple(_mask(a.pre_pos) for a in acts),
+            pre_neg=tuple(_mask(a.pre_neg) for a in acts),
+            add=tuple(_mask(a.add) for a in acts),
+            delete=tuple(_mask(a.delete) for a in acts),
+            conditional=tuple(
+                tuple(
+                    (_mask(e.condition_pos), _mask(e.condition_neg), _mask(e.add), _mask(e.delete))
+                    for e in a.conditional
+                )
+                for a in acts
+            ),
+            costs=tuple(a.cost for a in acts),
+        )
+
+
+@dataclass(frozen=True)
+class CSR:
+    """A ragged list of index lists: row r is ``indices[indptr[r]:indptr[r + 1]]``."""
+
+    indptr: np.ndarray  # int64, length rows + 1
+    indices: np.ndarray  # int64
+
+    @classmethod
+    def of(cls, rows: Sequence[Sequence[int]]) -> CSR:
+        import numpy as np
+
+        lengths = np.fromiter((len(r) for r in rows), dtype=np.int64, count=len(rows))
+        indptr = np.zeros(len(rows) + 1, dtype=np.int64)
+        np.cumsum(lengths, out=indptr[1:])
+        indices = np.fromiter((i for r in rows for i in r), dtype=np.int64, count=int(indptr[-1]))
+        return cls(indptr, indices)
+
+    @property
+    def num_rows(self) -> int:
+        return len(self.indptr) - 1
+
+    def row(self, r: int) -> np.ndarray:
+        return self.indices[self.indptr[r] : self.indptr[r + 1]]
+
+    def row_ids(self) -> np.ndarray:
+        """For every stored index, the row it belongs to (to scatter per-row sums)."""
+        import numpy as np
+
+        return np.repeat(np.arange(self.num_rows, dtype=np.int64), np.diff(self.indptr))
+
+
+@dataclass(frozen=True)
+class ArrayView:
+    """The actions as CSR index arrays over atoms, for whole-task numpy operations."""
+
+    pre_pos: CSR
+    pre_neg: CSR
+    add: CSR
+    delete: CSR
+    costs: np.ndarray  # int64 per action
+    goal_pos: np.ndarray
+    goal_neg: np.ndarray
+
+    @classmethod
+    def of(cls, task: Task) -> ArrayView:
+        import numpy as np
+
+        acts = task.actions
+        return cls(
+            pre_pos=CSR.of([a.pre_pos for a in acts]),
+            pre_neg=CSR.of([a.pre_neg for a in acts]),
+            add=CSR.of([a.add for a in acts]),
+            delete=CSR.of([a.delete for a in acts]),
+            costs=np.fromiter((a.cost for a in acts), dtype=np.int64, count=len(acts)),
+            goal_pos=np.asarray(task.goal_pos, dtype=np.int64),
+            goal_neg=np.asarray(task.goal_neg, dtype=np.int64),
+        )

@@ -26,6 +26,11 @@ def _location() -> SourceLocation | None:
     return field(default=None, compare=False, repr=False)  # type: ignore[return-value]
 
 
+def _locations() -> tuple[SourceLocation, ...]:
+    """Positions of the parts of a node (its type names, its flags), for error messages."""
+    return field(default=(), compare=False, repr=False)  # type: ignore[return-value]
+
+
 # --- terms -----------------------------------------------------------------------------
 
 
@@ -59,6 +64,7 @@ class TypedName:
     name: str
     types: tuple[str, ...] = (OBJECT_TYPE,)
     location: SourceLocation | None = _location()
+    type_locations: tuple[SourceLocation, ...] = _locations()  # one per written type
 
 
 # --- conditions ------------------------------------------------------------------------
@@ -182,6 +188,7 @@ class TypeDef:
     name: str
     parents: tuple[str, ...] = (OBJECT_TYPE,)  # several when declared "- (either a b)"
     location: SourceLocation | None = _location()
+    parent_locations: tuple[SourceLocation, ...] = _locations()  # one per written parent
 
 
 @dataclass(frozen=True)
@@ -230,6 +237,7 @@ class Domain:
     derived: tuple[DerivedDef, ...] = ()
     file: str = field(default="<domain>", compare=False)
     location: SourceLocation | None = _location()
+    requirement_locations: tuple[SourceLocation, ...] = _locations()  # one per flag
 
 
 @dataclass(frozen=True)
@@ -262,3 +270,5 @@ class Problem:
     metric: Metric | None = None
     file: str = field(default="<problem>", compare=False)
     location: SourceLocation | None = _location()
+    requirement_locations: tuple[SourceLocation, ...] = _locations()  # one per flag
+    domain_location: SourceLocation | None = _location()  # of the name in (:domain NAME)

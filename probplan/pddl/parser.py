@@ -1,0 +1,763 @@
+"""Read PDDL text into the syntax tree of :mod:`probplan.pddl.syntax`.
+
+One lark grammar (grammar.lark) serves domains and problems, LALR(1) with the contextual
+lexer; the tree is built during the parse by an inline transformer, so no lark ``Tree`` is
+ever made.  The built parser is pickled to the user's cache directory (lark's ``cache=``)
+and loaded from there by later processes, which keeps start-up cheap.
+
+Case: PDDL is case-insensitive, so the text is lower-cased (ASCII only, which keeps every
+column where it was) before lexing; the grammar is all lower case.
+
+Locations: a node's ``location`` is its head token -- the name of a definition or atom,
+the keyword of a connective or effect, the variable or constant itself for a term.
+
+Errors: lark's exceptions become :class:`InputError` with ``file:line:column``, what was
+expected in PDDL words ("expected ')' or a predicate name") and the source line with a
+caret.  A feature outside what probplan plans with is recognised where it is used and
+raised as :class:`UnsupportedFeature` naming it.  Semantic checks (undefined names,
+arity, types) are :mod:`probplan.pddl.check`; the ``load_*`` functions run them.
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+import threading
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from lark import Lark, Token, Transformer
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from probplan.errors import InputError, ProbplanError, SourceLocation, UnsupportedFeature
+from probplan.errors import source_context
+from probplan.pddl.syntax import (
+    EQUALITY,
+    OBJECT_TYPE,
+    TOTAL_COST,
+    TRUE,
+    ActionDef,
+    AddEffect,
+    And,
+    AndEffect,
+    Atom,
+    Constant,
+    DeleteEffect,
+    DerivedDef,
+    Domain,
+    Exists,
+    Forall,
+    ForallEffect,
+    FunctionDef,
+    FunctionTerm,
+    Imply,
+    IncreaseCost,
+    Metric,
+    Not,
+    NumericFact,
+    Or,
+    PredicateDef,
+    Problem,
+    TypeDef,
+    TypedName,
+    Variable,
+    WhenEffect,
+)
+
+GRAMMAR_FILE = Path(__file__).with_name("grammar.lark")
+
+__all__ = ["parse_domain", "parse_problem", "load_domain", "load_problem", "read_source"]
+
+
+# --- public interface ------------------------------------------------------------------
+
+
+def parse_domain(text: str, file: str = "<domain>") -> Domain:
+    """Parse a domain file's text; syntax and unsupported features only, no name checks."""
+    return _parse(text, file, "domain")
+
+
+def parse_problem(text: str, file: str = "<problem>") -> Problem:
+    """Parse a problem file's text; syntax and unsupported features only, no name checks."""
+    return _parse(text, file, "problem")
+
+
+def load_domain(path: str | os.PathLike[str]) -> Domain:
+    """Read, parse and check a domain file (see :func:`probplan.pddl.check.check_domain`)."""
+    from probplan.pddl.check import check_domain
+
+    file = str(path)
+    text = read_source(file, "domain")
+    domain = parse_domain(text, file)
+    with _source_context({file: text}):
+        check_domain(domain)
+    return domain
+
+
+def load_problem(path: str | os.PathLike[str], domain: Domain | None = None) -> Problem:
+    """Read and parse a problem file; with its domain, also check it against the domain.
+
+    Without the domain only the syntax is checked: undefined objects or predicates need
+    the domain's declarations to be found.
+    """
+    from probplan.pddl.check import check_problem
+
+    file = str(path)
+    text = read_source(file, "problem")
+    problem = parse_problem(text, file)
+    if domain is not None:
+        with _source_context({file: text}):
+            check_problem(domain, problem)
+    return problem
+
+
+def read_source(path: str, kind: str = "input") -> str:
+    """A PDDL file's text; a missing or unreadable file is an input error naming the path.
+
+    Old IPC files carry Latin-1 bytes in comments, so undecodable UTF-8 falls back to
+    Latin-1 rather than failing on a comment.
+    """
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"cannot read {kind} file {path!r}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"cannot read {kind} file {path!r}: it is a directory") from None
+    except OSError as error:
+        raise InputError(f"cannot read {kind} file {path!r}: {error.strerror}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")
+
+
+class _source_context:  # noqa: N801 -- used as a context manager, reads like a function
+    """Attach the offending source line to an error raised inside, when it has none.
+
+    The checks see only the tree; the loaders know the text, so they add the context.
+    """
+
+    def __init__(self, texts: dict[str, str]) -> None:
+        self.texts = texts
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, kind: Any, error: Any, traceback: Any) -> bool:
+        if isinstance(error, ProbplanError) and error.context is None and error.location:
+            text = self.texts.get(error.location.file)
+            if text is not None:
+                error.context = source_context(text, error.location.line, error.location.column)
+        return False
+
+
+# --- the parser object -----------------------------------------------------------------
+
+
+def _cache_file() -> str | bool:
+    """Where lark keeps the built parser; ``False`` (rebuild each time) if not writable."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    directory = os.path.join(base, "probplan")
+    try:
+        os.makedirs(directory, exist_ok=True)
+    except OSError:
+        return False
+    if not os.access(directory, os.W_OK | os.X_OK):
+        return False
+    import lark
+
+    return os.path.join(directory, f"pddl-grammar-lark{lark.__version__}.cache")
+
+
+_lock = threading.Lock()
+_parser: Lark | None = None
+_builder: _TreeBuilder | None = None
+
+
+def _get_parser() -> tuple[Lark, _TreeBuilder]:
+    global _parser, _builder
+    if _parser is None or _builder is None:
+        builder = _TreeBuilder()
+        _parser = Lark(
+            GRAMMAR_FILE.read_text(),
+            parser="lalr",
+            lexer="contextual",
+            start=["domain", "problem"],
+            maybe_placeholders=True,
+            transformer=builder,
+            cache=_cache_file(),
+        )
+        _builder = builder
+    return _parser, _builder
+
+
+_LOWER = {code: code + 32 for code in range(ord("A"), ord("Z") + 1)}
+
+
+def _lower(text: str) -> str:
+    """ASCII lower case: ``str.lower`` may change the length of non-ASCII text."""
+    return text.lower() if text.isascii() else text.translate(_LOWER)
+
+
+def _parse(text: str, file: str, start: str) -> Any:
+    with _lock:
+        parser, builder = _get_parser()
+        builder.file = file
+        try:
+            return parser.parse(_lower(text), start=start)
+        except UnexpectedInput as error:
+            raise _syntax_error(error, text, file, start) from None
+
+
+# --- building the tree -----------------------------------------------------------------
+
+
+class _TypeSpec(NamedTuple):
+    """The ``- type`` or ``- (either t1 t2)`` marker inside a typed list."""
+
+    types: tuple[str, ...]
+    locations: tuple[SourceLocation, ...]
+
+
+class _Section(NamedTuple):
+    """One ``(:keyword ...)`` section of a domain or problem, before assembly."""
+
+    keyword: str
+    token: Token
+    value: Any
+
+
+class _FunctionSkeleton(NamedTuple):
+    token: Token
+    params: tuple[TypedName, ...]
+
+
+_NEGATIVE_INIT = object()  # "(not (p))" in :init says what the closed world already says
+
+
+class _TreeBuilder(Transformer):  # type: ignore[type-arg]
+    """Lark callbacks, one per grammar rule, called bottom-up while parsing."""
+
+    file = "<input>"
+
+    def _at(self, token: Token) -> SourceLocation:
+        return SourceLocation(self.file, token.line, token.column)  # type: ignore[arg-type]
+
+    def _make_term(self, token: Token) -> Variable | Constant:
+        location = SourceLocation(self.file, token.line, token.column)  # type: ignore[arg-type]
+        if token.type == "VARIABLE":
+            return Variable(token.value, location)
+        return Constant(token.value, location)
+
+    # -- files
+
+    def domain(self, children: list[Any]) -> Domain:
+        name = children[2]
+        sections = _collect_sections(self, children[3:], "domain")
+        requirements = sections.get("requirements", ())
+        return Domain(
+            name=name.value,
+            requirements=tuple(flag.value for flag in requirements),
+            types=sections.get("types", ()),
+            constants=sections.get("constants", ()),
+            predicates=sections.get("predicates", ()),
+            functions=sections.get("functions", ()),
+            actions=tuple(sections.get("action", ())),
+            derived=tuple(sections.get("derived", ())),
+            file=self.file,
+            location=self._at(name),
+            requirement_locations=tuple(map(self._at, requirements)),
+        )
+
+    def problem(self, children: list[Any]) -> Problem:
+        name = children[2]
+        sections = _collect_sections(self, children[3:], "problem")
+        if "domain" not in sections:
+            raise InputError(
+                f"problem {name.value!r} has no (:domain NAME) section: "
+                "expected '(:domain NAME)' after the problem name",
+                self._at(name),
+            )
+        if "goal" not in sections:
+            raise InputError(
+                f"problem {name.value!r} has no (:goal ...) section: expected '(:goal ...)'",
+                self._at(name),
+            )
+        domain_token = sections["domain"]
+        requirements = sections.get("requirements", ())
+        init = sections.get("init", ())
+        return Problem(
+            name=name.value,
+            domain_name=domain_token.value,
+            requirements=tuple(flag.value for flag in requirements),
+            objects=sections.get("objects", ()),
+            init=tuple(fact for fact in init if type(fact) is Atom),
+            numeric_init=tuple(fact for fact in init if type(fact) is NumericFact),
+            goal=sections["goal"],
+            metric=sections.get("metric"),
+            file=self.file,
+            location=self._at(name),
+            requirement_locations=tuple(map(self._at, requirements)),
+            domain_location=self._at(domain_token),
+        )
+
+    # -- domain sections
+
+    def requirements(self, children: list[Token]) -> _Section:
+        return _Section("requirements", children[0], tuple(children[1:]))
+
+    def types(self, children: list[Any]) -> _Section:
+        types = []
+        for token, spec in _group_typed(self, children[1:], "type"):
+            if spec is None:
+                types.append(TypeDef(token.value, (OBJECT_TYPE,), self._at(token)))
+            else:
+                types.append(TypeDef(token.value, spec.types, self._at(token), spec.locations))
+        return _Section("types", children[0], tuple(types))
+
+    def constants(self, children: list[Any]) -> _Section:
+        return _Section("constants", children[0], children[1])
+
+    def predicates(self, children: list[Any]) -> _Section:
+        return _Section("predicates", children[0], tuple(children[1:]))
+
+    def predicate_skeleton(self, children: list[Any]) -> PredicateDef:
+        name, params = children
+        return PredicateDef(name.value, params, self._at(name))
+
+    def functions(self, children: list[Any]) -> _Section:
+        functions = []
+        for skeleton, spec in _group_typed(self, children[1:], "function"):
+            kind = "number" if spec is None else spec.types[0]
+            if spec is not None and (len(spec.types) > 1 or kind != "number"):
+                raise UnsupportedFeature(
+                    f"object fluents: function {skeleton.token.value!r} has type "
+                    f"{' '.join(spec.types)!r}; only numeric functions (- number) are supported",
+                    spec.locations[0],
+                )
+            name = skeleton.token
+            functions.append(FunctionDef(name.value, skeleton.params, kind, self._at(name)))
+        return _Section("functions", children[0], tuple(functions))
+
+    def function_skeleton(self, children: list[Any]) -> _FunctionSkeleton:
+        return _FunctionSkeleton(children[0], children[1])
+
+    def action(self, children: list[Any]) -> _Section:
+        keyword, name, params, precondition, effect = children
+        action = ActionDef(
+            name=name.value,
+            params=params or (),
+            precondition=TRUE if precondition is None else precondition,
+            effect=AndEffect(()) if effect is None else effect,
+            location=self._at(name),
+        )
+        return _Section("action", keyword, action)
+
+    def derived(self, children: list[Any]) -> _Section:
+        keyword, name, params, body = children
+        return _Section("derived", keyword, DerivedDef(name.value, params, body, self._at(name)))
+
+    def unsupported_section(self, children: list[Token]) -> None:
+        keyword = children[0]
+        feature = {
+            ":durative-action": "durative actions (:durative-action)",
+            ":process": "PDDL+ processes (:process)",
+            ":event": "PDDL+ events (:event)",
+            ":constraints": "state-trajectory constraints (:constraints)",
+        }[keyword.value]
+        raise UnsupportedFeature(f"{feature} are not supported", self._at(keyword))
+
+    # -- typed lists
+
+    def typed_objects(self, children: list[Any]) -> tuple[TypedName, ...]:
+        return _typed_names(self, children, "object")
+
+    def typed_variables(self, children: list[Any]) -> tuple[TypedName, ...]:
+        return _typed_names(self, children, "variable")
+
+    def type_spec(self, children: list[Token]) -> _TypeSpec:
+        names = children[1:] if children[0].type == "EITHER" else children
+        return _TypeSpec(tuple(t.value for t in names), tuple(map(self._at, names)))
+
+    supertype = object_type = variable_type = function_type = type_spec
+
+    # -- conditions
+
+    def atomic_formula(self, children: list[Token]) -> Atom:
+        file = self.file
+        name = children[0]
+        args = tuple(
+            (Variable if t.type == "VARIABLE" else Constant)(
+                t.value, SourceLocation(file, t.line, t.column)  # type: ignore[arg-type]
+            )
+            for t in children[1:]
+        )
+        return Atom(name.value, args, SourceLocation(file, name.line, name.column))  # type: ignore
+
+    def empty_condition(self, children: list[Any]) -> And:
+        return TRUE
+
+    def conjunction(self, children: list[Any]) -> And:
+        return And(tuple(children[1:]), self._at(children[0]))
+
+    def disjunction(self, children: list[Any]) -> Or:
+        return Or(tuple(children[1:]), self._at(children[0]))
+
+    def negation(self, children: list[Any]) -> Not:
+        return Not(children[1], self._at(children[0]))
+
+    def implication(self, children: list[Any]) -> Imply:
+        return Imply(children[1], children[2], self._at(children[0]))
+
+    def existential(self, children: list[Any]) -> Exists:
+        return Exists(children[1], children[2], self._at(children[0]))
+
+    def universal(self, children: list[Any]) -> Forall:
+        return Forall(children[1], children[2], self._at(children[0]))
+
+    def comparison(self, children: list[Any]) -> Atom:
+        operator, left, right = children
+        if operator.value == EQUALITY and isinstance(left, Token) and isinstance(right, Token):
+            if left.type != "NUMBER" and right.type != "NUMBER":
+                return Atom(EQUALITY, (self._make_term(left), self._make_term(right)), self._at(operator))
+        raise UnsupportedFeature(
+            f"numeric conditions ('({operator.value} ...)' on numbers or functions) "
+            "are not supported",
+            self._at(operator),
+        )
+
+    def preference(self, children: list[Any]) -> None:
+        raise UnsupportedFeature("preferences are not supported", self._at(children[0]))
+
+    def arithmetic(self, children: list[Any]) -> None:
+        raise UnsupportedFeature(
+            f"numeric expressions ('({children[0].value} ...)') are not supported",
+            self._at(children[0]),
+        )
+
+    def function_term(self, children: list[Token]) -> FunctionTerm:
+        name = children[0]
+        return FunctionTerm(name.value, tuple(map(self._make_term, children[1:])), self._at(name))
+
+    # -- effects
+
+    def add_effect(self, children: list[Atom]) -> AddEffect:
+        return AddEffect(children[0], children[0].location)
+
+    def empty_effect(self, children: list[Any]) -> AndEffect:
+        return AndEffect(())
+
+    def effect_conjunction(self, children: list[Any]) -> AndEffect:
+        return AndEffect(tuple(children[1:]), self._at(children[0]))
+
+    def delete_effect(self, children: list[Any]) -> DeleteEffect:
+        return DeleteEffect(children[1], self._at(children[0]))
+
+    def universal_effect(self, children: list[Any]) -> ForallEffect:
+        return ForallEffect(children[1], children[2], self._at(children[0]))
+
+    def conditional_effect(self, children: list[Any]) -> WhenEffect:
+        return WhenEffect(children[1], children[2], self._at(children[0]))
+
+    def numeric_effect(self, children: list[Any]) -> IncreaseCost:
+        operator, target, amount = children
+        where = self._at(operator)
+        if operator.value != "increase" or target.name != TOTAL_COST or target.args:
+            raise UnsupportedFeature(
+                f"numeric effects ('({operator.value} ({target.name} ...) ...)') are not "
+                "supported; the only one is (increase (total-cost) AMOUNT)",
+                where,
+            )
+        if isinstance(amount, FunctionTerm):
+            return IncreaseCost(amount, where)
+        if amount.type != "NUMBER":
+            raise UnsupportedFeature(
+                f"an action cost must be a number or a function term, not {amount.value!r}",
+                self._at(amount),
+            )
+        return IncreaseCost(self._cost_value(amount), where)
+
+    def _cost_value(self, token: Token) -> int:
+        """A cost as an int; probplan's searches need non-negative integer costs."""
+        value = float(token.value)
+        if value < 0 or value != int(value):
+            kind = "negative" if value < 0 else "non-integer"
+            raise UnsupportedFeature(
+                f"{kind} action costs ({token.value}) are not supported; "
+                "costs must be non-negative integers",
+                self._at(token),
+            )
+        return int(value)
+
+    # -- problem sections
+
+    def problem_domain(self, children: list[Token]) -> _Section:
+        return _Section("domain", children[0], children[1])
+
+    def objects(self, children: list[Any]) -> _Section:
+        return _Section("objects", children[0], children[1])
+
+    def init(self, children: list[Any]) -> _Section:
+        return _Section("init", children[0], children[1:])
+
+    def init_atom(self, children: list[Token]) -> Atom:
+        file = self.file
+        name = children[0]
+        args = tuple(
+            (Variable if t.type == "VARIABLE" else Constant)(
+                t.value, SourceLocation(file, t.line, t.column)  # type: ignore[arg-type]
+            )
+            for t in children[1:]
+        )
+        return Atom(name.value, args, SourceLocation(file, name.line, name.column))  # type: ignore
+
+    def negative_init_atom(self, children: list[Any]) -> object:
+        return _NEGATIVE_INIT
+
+    def numeric_fact(self, children: list[Any]) -> NumericFact:
+        operator, function, value = children
+        if operator.value != EQUALITY:
+            raise InputError(
+                f"expected '=' in a numeric initial value, found {operator.value!r}",
+                self._at(operator),
+            )
+        return NumericFact(function, self._cost_value(value), self._at(operator))
+
+    def timed_literal(self, children: list[Any]) -> None:
+        name, time = children[0], children[1]
+        if name.value == "at":
+            raise UnsupportedFeature(
+                "timed initial literals ('(at TIME ...)') are not supported", self._at(name)
+            )
+        raise InputError(
+            f"expected an object name or ')' in the initial atom ({name.value} {time.value} ...), "
+            "found '('",
+            self._at(name),
+        )
+
+    def goal(self, children: list[Any]) -> _Section:
+        return _Section("goal", children[0], children[1])
+
+    def metric(self, children: list[Any]) -> _Section:
+        keyword, direction, expression = children
+        total_cost = (
+            isinstance(expression, FunctionTerm)
+            and expression.name == TOTAL_COST
+            and not expression.args
+        )
+        if direction.value != "minimize" or not total_cost:
+            raise UnsupportedFeature(
+                "the only supported metric is (:metric minimize (total-cost))", self._at(keyword)
+            )
+        return _Section("metric", keyword, Metric("minimize", expression, self._at(keyword)))
+
+
+_REPEATABLE_SECTIONS = frozenset({"action", "derived"})
+
+
+def _collect_sections(builder: _TreeBuilder, sections: list[_Section], kind: str) -> dict:
+    """Sections by keyword; actions and derived rules may repeat, other sections not."""
+    collected: dict[str, Any] = {}
+    for section in sections:
+        if section.keyword in _REPEATABLE_SECTIONS:
+            collected.setdefault(section.keyword, []).append(section.value)
+        elif section.keyword in collected:
+            raise InputError(
+                f"duplicate :{section.keyword} section in the {kind}: expected one at most",
+                builder._at(section.token),
+            )
+        else:
+            collected[section.keyword] = section.value
+    return collected
+
+
+def _group_typed(
+    builder: _TreeBuilder, items: list[Any], what: str
+) -> list[tuple[Any, _TypeSpec | None]]:
+    """Pair each item of a flat ``a b - t c`` list with the type written after it."""
+    grouped: list[tuple[Any, _TypeSpec | None]] = []
+    pending: list[Any] = []
+    for item in items:
+        if type(item) is _TypeSpec:
+            if not pending:
+                raise InputError(
+                    f"expected a {what} name before '- {' '.join(item.types)}'",
+                    item.locations[0],
+                )
+            grouped.extend((name, item) for name in pending)
+            pending = []
+        else:
+            pending.append(item)
+    grouped.extend((name, None) for name in pending)
+    return grouped
+
+
+def _typed_names(builder: _TreeBuilder, items: list[Any], what: str) -> tuple[TypedName, ...]:
+    file = builder.file
+    names = []
+    for token, spec in _group_typed(builder, items, what):
+        location = SourceLocation(file, token.line, token.column)
+        if spec is None:
+            names.append(TypedName(token.value, (OBJECT_TYPE,), location))
+        else:
+            names.append(TypedName(token.value, spec.types, location, spec.locations))
+    return tuple(names)
+
+
+# --- syntax errors ---------------------------------------------------------------------
+
+# What each terminal of the grammar is, in the words of a PDDL user.
+_TERMINAL_WORDS: dict[str, str] = {
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "MINUS": "'-'",
+    "DOMAIN_NAME": "a domain name",
+    "PROBLEM_NAME": "a problem name",
+    "TYPE_NAME": "a type name",
+    "OBJECT_NAME": "an object name",
+    "PREDICATE_NAME": "a predicate name",
+    "FUNCTION_NAME": "a function name",
+    "ACTION_NAME": "an action name",
+    "VARIABLE": "a variable (?name)",
+    "NUMBER": "a number",
+    "REQUIREMENT_FLAG": "a requirement flag such as ':strips'",
+    "COMPARISON": "'='",
+    "OPTIMIZATION": "'minimize'",
+    "ASSIGNMENT": "'increase'",
+    "$END": "the end of the file",
+}
+# Terminals a user never needs to be told about: they only exist to reject a feature.
+_UNMENTIONED = frozenset({"UNSUPPORTED_SECTION", "PREFERENCE", "PREFERENCE_NAME", "ARITHMETIC"})
+# The order in which expected things are listed: names first, punctuation last.
+_ORDER = [
+    "DEFINE", "DOMAIN", "PROBLEM", "DOMAIN_REFERENCE", "REQUIREMENTS", "TYPES", "CONSTANTS",
+    "PREDICATES", "FUNCTIONS", "ACTION", "DERIVED", "OBJECTS", "INIT", "GOAL", "METRIC",
+    "_PARAMETERS", "_PRECONDITION", "_EFFECT", "DOMAIN_NAME", "PROBLEM_NAME", "ACTION_NAME",
+    "PREDICATE_NAME", "FUNCTION_NAME", "TYPE_NAME", "VARIABLE", "OBJECT_NAME", "NUMBER",
+    "REQUIREMENT_FLAG", "AND", "OR", "NOT", "IMPLY", "EXISTS", "FORALL", "WHEN", "ASSIGNMENT",
+    "EITHER", "COMPARISON", "OPTIMIZATION", "MINUS", "LPAR", "RPAR", "$END",
+]
+_SECTION_TERMINALS = frozenset(
+    {"REQUIREMENTS", "TYPES", "CONSTANTS", "PREDICATES", "FUNCTIONS", "ACTION", "DERIVED",
+     "DOMAIN_REFERENCE", "OBJECTS", "INIT", "GOAL", "METRIC", "_PARAMETERS", "_PRECONDITION",
+     "_EFFECT"}
+)
+_KEYWORDS = (
+    "and", "or", "not", "imply", "exists", "forall", "when", "either", "increase",
+    "define", "domain", "problem",
+)
+
+
+def _spelling(terminal: str) -> str | None:
+    """The keyword a keyword terminal stands for, e.g. ``_EFFECT`` -> ``:effect``."""
+    if terminal in _SECTION_TERMINALS:
+        name = terminal.strip("_").lower()
+        return ":domain" if name == "domain_reference" else ":" + name
+    if terminal in {"DEFINE", "DOMAIN", "PROBLEM", "AND", "OR", "NOT", "IMPLY", "EXISTS",
+                    "FORALL", "WHEN", "EITHER"}:
+        return terminal.lower()
+    return None
+
+
+def _describe_expected(terminals: set[str] | frozenset[str]) -> str:
+    ranked = sorted(
+        (t for t in terminals if t not in _UNMENTIONED),
+        key=lambda t: _ORDER.index(t) if t in _ORDER else len(_ORDER),
+    )
+    words = []
+    for terminal in ranked:
+        spelling = _spelling(terminal)
+        word = f"'{spelling}'" if spelling else _TERMINAL_WORDS.get(terminal, terminal.lower())
+        if word not in words:
+            words.append(word)
+    if not words:
+        return "nothing more"
+    if len(words) == 1:
+        return words[0]
+    return ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def _end_of(text: str) -> tuple[int, int]:
+    line = text.count("\n") + 1
+    return line, len(text) - (text.rfind("\n") + 1) + 1
+
+
+def _innermost_unclosed_paren(text: str) -> tuple[int, int] | None:
+    """Line and column of the last '(' never closed, skipping comments."""
+    open_positions: list[int] = []
+    in_comment = False
+    for index, char in enumerate(text):
+        if in_comment:
+            in_comment = char != "\n"
+        elif char == ";":
+            in_comment = True
+        elif char == "(":
+            open_positions.append(index)
+        elif char == ")" and open_positions:
+            open_positions.pop()
+    if not open_positions:
+        return None
+    index = open_positions[-1]
+    return text.count("\n", 0, index) + 1, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def _syntax_error(error: UnexpectedInput, text: str, file: str, start: str) -> InputError:
+    """Turn lark's exception into a message in PDDL terms, with the source line."""
+    hint = ""
+    if isinstance(error, (UnexpectedToken, UnexpectedEOF)) and (
+        isinstance(error, UnexpectedEOF) or error.token.type == "$END"
+    ):
+        line, column = _end_of(text.rstrip()) if text.strip() else (1, 1)
+        expected = error.expected if isinstance(error, UnexpectedToken) else set(error.expected)
+        found = "the end of the file"
+        unclosed = _innermost_unclosed_paren(text)
+        if unclosed:
+            hint = f" (the '(' at {unclosed[0]}:{unclosed[1]} is never closed)"
+    elif isinstance(error, UnexpectedToken):
+        token = error.token
+        line, column = token.line, token.column
+        expected = error.expected
+        original = text[token.start_pos : token.end_pos] if token.start_pos is not None else token
+        found = f"'{original}'"
+        hint = _hint(error, token, expected, start)
+    else:
+        assert isinstance(error, UnexpectedCharacters)
+        line, column = error.line, error.column
+        expected = error.allowed or set()
+        found = f"the character {text[error.pos_in_stream]!r}"
+    message = f"expected {_describe_expected(expected)}, found {found}{hint}"
+    location = SourceLocation(file, line, column)
+    return InputError(message, location, source_context(text, line, column))
+
+
+def _hint(error: UnexpectedToken, token: Token, expected: Any, start: str) -> str:
+    """A guess at the mistake behind a syntax error, where one is likely."""
+    value = token.value
+    if expected == {"$END"} and value == ")":
+        return " (unbalanced parentheses: this ')' closes nothing)"
+    if "DOMAIN" in expected and value == "problem" and start == "domain":
+        return " (this is a problem file, not a domain file)"
+    if "PROBLEM" in expected and value == "domain" and start == "problem":
+        return " (this is a domain file, not a problem file)"
+    spellings = [s for s in map(_spelling, expected) if s]
+    if value.startswith(":") and spellings:
+        guess = difflib.get_close_matches(value, spellings, n=1, cutoff=0.6)
+        known = "section" if any(t in _SECTION_TERMINALS for t in expected) else "keyword"
+        return f" (unknown {known} {value!r}" + (f"; did you mean {guess[0]!r}?)" if guess else ")")
+    if spellings:
+        guess = difflib.get_close_matches(value, spellings, n=1, cutoff=0.6)
+        if guess:
+            return f" (did you mean {guess[0]!r}?)"
+    previous = _previous_token(error)
+    if previous is not None and previous.type.endswith("_NAME"):
+        guess = difflib.get_close_matches(previous.value, _KEYWORDS, n=1, cutoff=0.6)
+        if guess:
+            return f" ({previous.value!r} was read as a name; did you mean {guess[0]!r}?)"
+    return ""
+
+
+def _previous_token(error: UnexpectedToken) -> Token | None:
+    parser = getattr(error, "interactive_parser", None)
+    stack: list[Any] = parser.parser_state.value_stack if parser is not None else []
+    return stack[-1] if stack and isinstance(stack[-1], Token) else None
+

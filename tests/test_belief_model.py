@@ -45,7 +45,10 @@ def test_exact_up_to_twelve_atoms(case):
     task, p = case
     model = compile_model(task)
     action = len(task.actions) - 1
-    assert np.abs(model.attempt(p, action) - attempt_marginals(task, p, task.actions[action])).max() <= EXACT
+    assert (
+        np.abs(model.attempt(p, action) - attempt_marginals(task, p, task.actions[action])).max()
+        <= EXACT
+    )
 
 
 @settings(max_examples=200, deadline=None)
@@ -63,7 +66,9 @@ def test_probabilities_stay_in_the_unit_interval_and_adds_never_drop(case):
 
 
 def _task(actions, n=3):
-    return Task("t", "d", tuple(f"(p{i})" for i in range(n)), n, frozenset(), (), (), tuple(actions))
+    return Task(
+        "t", "d", tuple(f"(p{i})" for i in range(n)), n, frozenset(), (), (), tuple(actions)
+    )
 
 
 def test_the_papers_formulas_on_unstack():

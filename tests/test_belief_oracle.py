@@ -21,7 +21,7 @@ def states(p: np.ndarray):
     n = len(p)
     for values in itertools.product((False, True), repeat=n):
         weight = 1.0
-        for value, prob in zip(values, p):
+        for value, prob in zip(values, p, strict=True):
             weight *= prob if value else 1.0 - prob
         if weight:
             yield frozenset(i for i, v in enumerate(values) if v), weight

@@ -27,8 +27,8 @@ successors of a batch of actions come out of one gather/scatter.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -116,14 +116,24 @@ class BeliefModel:
 
     def attempt_many(self, p: np.ndarray, actions: np.ndarray, app: np.ndarray) -> np.ndarray:
         """One successor belief per action (rows), given the actions' applicabilities."""
-        actions = np.asarray(actions, dtype=np.int64)
         successors = np.tile(p, (len(actions), 1))
+        rows, atoms, values = self.attempt_changes(p, actions, app)
+        successors[rows, atoms] = values
+        return successors
+
+    def attempt_changes(
+        self, p: np.ndarray, actions: np.ndarray, app: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The successors of :meth:`attempt_many` as changes to ``p``: (row, atom, new p).
+
+        A successor differs from ``p`` only on its action's effect atoms, so a search can
+        store it as these few entries instead of a whole vector.
+        """
+        actions = np.asarray(actions, dtype=np.int64)
         starts = self.effects.indptr[actions]
         lengths = self.effects.indptr[actions + 1] - starts
-        total = int(lengths.sum())
-        if total == 0:
-            return successors
         offsets = np.cumsum(lengths) - lengths
+        total = int(lengths.sum())
         entries = np.arange(total) - np.repeat(offsets - starts, lengths)
         rows = np.repeat(np.arange(len(actions)), lengths)
         atoms = self.effects.indices[entries]
@@ -134,9 +144,8 @@ class BeliefModel:
         joint = self.effect_joint[entries]
         for k in np.flatnonzero(joint >= 0):
             target[k] = self.joint[joint[k]].probability(p)
-        after = before + np.asarray(app)[rows] * (target - given)
-        successors[rows, atoms] = np.clip(after, 0.0, 1.0)
-        return successors
+        after = before + np.asarray(app, dtype=np.float64)[rows] * (target - given)
+        return rows, atoms, np.clip(after, 0.0, 1.0)
 
 
 def compile_model(task: Task) -> BeliefModel:
@@ -150,14 +159,15 @@ def compile_model(task: Task) -> BeliefModel:
     pos_rows = [sorted(set(a.pre_pos)) for a in task.actions]
     neg_rows = [sorted(set(a.pre_neg)) for a in task.actions]
     satisfiable = np.array(
-        [not set(pos).intersection(neg) for pos, neg in zip(pos_rows, neg_rows)], dtype=bool
+        [not set(pos).intersection(neg) for pos, neg in zip(pos_rows, neg_rows, strict=True)],
+        dtype=bool,
     )
     effect_rows: list[list[int]] = []
     targets: list[float] = []
     givens: list[float] = []
     joints_of_entries: list[int] = []
     joints: list[JointOutcome] = []
-    for action, pos, neg in zip(task.actions, pos_rows, neg_rows):
+    for action, pos, neg in zip(task.actions, pos_rows, neg_rows, strict=True):
         fixed = {a: True for a in pos} | {a: False for a in neg}
         row: list[int] = []
         for atom, target in _effect_targets(action, fixed):

@@ -1,0 +1,334 @@
+"""Search in belief space: best-first (greedy, weighted A*, A*) and breadth-first.
+
+A node is a belief reached by attempting actions; its distance to the goal distribution is
+the heuristic h, the summed cost of its attempts is g.  Expanding a node computes the
+applicability of every action at once, keeps the actions with applicability ≥
+``min_applicability`` (an attempt below it shaves a hair off the distance and, chained,
+gives plans of hundreds of useless steps), ranks them by applicability (ties by action
+order) and attempts them all in one batch.  A successor differs from its parent in a few
+atoms, so its distance, its count of violated goal atoms and its duplicate key are updated
+from the parent's on those atoms only.
+
+Duplicate detection bins every atom's probability into ``duplicate_bins`` equal bins (2
+bins: the belief thresholded at 0.5) and treats beliefs with equal bins as one node; finer
+keys let near-identical beliefs flood the open list.  The key is a 128-bit Zobrist hash of
+the bins, updated incrementally.
+
+Two kinds of problem (docs/belief.md):
+
+- *crisp* (all probabilities 0 or 1): the beliefs stay 0/1, the goal test is classical goal
+  satisfaction, and the search is exactly the discrete one of the same algorithm: it ends at
+  a goal, or proves that there is none (open list exhausted).
+- *soft*: the goal test (each goal atom within ``tolerance`` of its wanted value) may be
+  out of reach — an SGN goal can be contradictory — and soft beliefs never stop improving by
+  a hair.  So the search also stops once ``patience`` expansions have passed without the best
+  distance improving by more than ``min_improvement``, or when the open list runs out, and
+  returns the plan to the closest belief it found (status solved, ``goal_reached`` false),
+  unless ``require_goal`` asks for failure instead.  Best-first search crosses plateaus by
+  itself: the first action a plan needs (a pick-up) usually makes the distance worse.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from probplan.belief.goal import DEFAULT_DISTANCE, DISTANCES, GoalDistribution
+from probplan.belief.model import BeliefModel
+from probplan.outcome import Limits, SearchResult, Status
+
+ALGORITHMS = ("wastar", "gbfs", "astar", "bfs")
+DEFAULT_ALGORITHM = "wastar"
+
+
+@dataclass(frozen=True)
+class BeliefSearchOptions:
+    algorithm: str = DEFAULT_ALGORITHM
+    distance: str = DEFAULT_DISTANCE
+    weight: float = 5.0  # wastar: f = g + weight · h
+    tolerance: float = 0.5
+    min_applicability: float = 0.5
+    duplicate_bins: int = 2
+    patience: int = 500
+    min_improvement: float = 1e-3
+    require_goal: bool = False
+
+
+@dataclass
+class _Nodes:
+    """The search graph as parallel lists; node 0 is the initial belief."""
+
+    parent: list[int] = field(default_factory=list)
+    action: list[int] = field(default_factory=list)
+    g: list[int] = field(default_factory=list)
+    h: list[float] = field(default_factory=list)
+    violations: list[int] = field(default_factory=list)  # goal atoms failing the goal test
+    key: list[int] = field(default_factory=list)
+    # a generated node is its parent's belief with a few entries changed
+    changed_atoms: list[np.ndarray | None] = field(default_factory=list)
+    changed_values: list[np.ndarray | None] = field(default_factory=list)
+    beliefs: dict[int, np.ndarray] = field(default_factory=dict)  # expanded nodes only
+
+    def add(self, parent, action, g, h, violations, key, atoms, values) -> int:
+        self.parent.append(parent)
+        self.action.append(action)
+        self.g.append(g)
+        self.h.append(h)
+        self.violations.append(violations)
+        self.key.append(key)
+        self.changed_atoms.append(atoms)
+        self.changed_values.append(values)
+        return len(self.parent) - 1
+
+    def belief(self, node: int) -> np.ndarray:
+        if node in self.beliefs:
+            return self.beliefs[node]
+        p = self.beliefs[self.parent[node]].copy()
+        p[self.changed_atoms[node]] = self.changed_values[node]
+        return p
+
+    def plan(self, node: int) -> tuple[int, ...]:
+        steps = []
+        while self.parent[node] >= 0:
+            steps.append(self.action[node])
+            node = self.parent[node]
+        return tuple(reversed(steps))
+
+
+class _Keys:
+    """128-bit Zobrist keys of binned beliefs: XOR of one random word pair per (atom, bin)."""
+
+    def __init__(self, num_atoms: int, bins: int) -> None:
+        rng = np.random.default_rng(20190401)  # fixed: same input, same search, every run
+        self.bins = bins
+        self.high = rng.integers(0, 2**63, size=(num_atoms, bins), dtype=np.uint64) * 2 + 1
+        self.low = rng.integers(0, 2**63, size=(num_atoms, bins), dtype=np.uint64)
+
+    def binned(self, values: np.ndarray) -> np.ndarray:
+        return np.minimum(values * self.bins, self.bins - 1).astype(np.int64)
+
+    def of(self, p: np.ndarray) -> int:
+        atoms, b = np.arange(len(p)), self.binned(p)
+        high = np.bitwise_xor.reduce(self.high[atoms, b])
+        low = np.bitwise_xor.reduce(self.low[atoms, b])
+        return (int(high) << 64) | int(low)
+
+    def updated(
+        self,
+        key: int,
+        rows: np.ndarray,
+        atoms: np.ndarray,
+        old: np.ndarray,
+        new: np.ndarray,
+        k: int,
+    ) -> list[int]:
+        """The keys of k successors, given their changed entries grouped by row."""
+        keys = [key] * k
+        if len(rows) == 0:
+            return keys
+        before, after = self.binned(old), self.binned(new)
+        high = self.high[atoms, before] ^ self.high[atoms, after]
+        low = self.low[atoms, before] ^ self.low[atoms, after]
+        starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+        high_by_row = np.bitwise_xor.reduceat(high, starts)
+        low_by_row = np.bitwise_xor.reduceat(low, starts)
+        for r, hi, lo in zip(
+            rows[starts].tolist(), high_by_row.tolist(), low_by_row.tolist(), strict=True
+        ):
+            keys[r] = key ^ ((hi << 64) | lo)
+        return keys
+
+
+def search(
+    model: BeliefModel,
+    goal: GoalDistribution,
+    initial: np.ndarray,
+    options: BeliefSearchOptions,
+    limits: Limits,
+    *,
+    crisp: bool,
+    progress: Callable[[str], None] | None = None,
+) -> SearchResult:
+    return _Search(model, goal, initial, options, limits, crisp, progress).run()
+
+
+class _Search:
+    def __init__(self, model, goal, initial, options, limits, crisp, progress) -> None:
+        if options.algorithm not in ALGORITHMS:
+            raise ValueError(f"unknown belief search {options.algorithm!r}")
+        self.model: BeliefModel = model
+        self.goal: GoalDistribution = goal
+        self.options: BeliefSearchOptions = options
+        self.limits: Limits = limits
+        self.crisp = crisp
+        self.progress = progress
+        self.terms = DISTANCES[options.distance]
+        self.goal_column = np.full(model.num_atoms, -1, dtype=np.int64)
+        inside = goal.index >= 0
+        self.goal_column[goal.index[inside]] = np.flatnonzero(inside)
+        self.keys = _Keys(model.num_atoms, options.duplicate_bins)
+        self.nodes = _Nodes()
+        marginals = goal.marginals(initial)
+        self.nodes.add(
+            -1,
+            -1,
+            0,
+            float(self.terms(marginals, goal.target).sum()),
+            int(goal.violated(marginals, options.tolerance).sum()),
+            self.keys.of(initial),
+            None,
+            None,
+        )
+        self.nodes.beliefs[0] = initial
+        self.best_g: dict[int, int] = {self.nodes.key[0]: 0}
+        self.reopen = options.algorithm in ("astar", "wastar")
+        self.breadth_first = options.algorithm == "bfs"
+        self.order = itertools.count()
+        self.fifo: deque[int] = deque()
+        self.heap: list[tuple[tuple[float, ...], int, int]] = []
+        self.expanded = self.generated = 0
+        self.best = 0
+        self.best_improved = False
+        self.stop = "exhausted"
+
+    def priority(self, g: int, h: float) -> tuple[float, ...]:
+        algorithm = self.options.algorithm
+        if algorithm == "gbfs":
+            return (h,)
+        if algorithm == "astar":
+            return (g + h, h)
+        return (g + self.options.weight * h, h)
+
+    def push(self, node: int) -> None:
+        if self.breadth_first:
+            self.fifo.append(node)
+        else:
+            entry = (self.priority(self.nodes.g[node], self.nodes.h[node]), next(self.order), node)
+            heapq.heappush(self.heap, entry)
+
+    def pop(self) -> int | None:
+        if self.breadth_first:
+            return self.fifo.popleft() if self.fifo else None
+        return heapq.heappop(self.heap)[2] if self.heap else None
+
+    def finish(self, status: Status, node: int | None = None) -> SearchResult:
+        nodes = self.nodes
+        return SearchResult(
+            status,
+            None if node is None else nodes.plan(node),
+            None if node is None else nodes.g[node],
+            self.expanded,
+            self.generated,
+            {
+                "goal_reached": node is not None and nodes.violations[node] == 0,
+                "stopped": self.stop,
+                "best_distance": nodes.h[self.best],
+            },
+        )
+
+    def run(self) -> SearchResult:
+        nodes, options = self.nodes, self.options
+        if nodes.violations[0] == 0:
+            self.stop = "goal"
+            return self.finish(Status.SOLVED, 0)
+        self.push(0)
+        since_best = 0
+        while (node := self.pop()) is not None:
+            if self.reopen and nodes.g[node] > self.best_g[nodes.key[node]]:
+                continue  # a cheaper path to this belief was found after this entry was pushed
+            if not self.breadth_first and nodes.violations[node] == 0:
+                self.stop = "goal"
+                return self.finish(Status.SOLVED, node)
+            if self.limits.expired():
+                self.stop = "limit"
+                return self.finish(Status.TIMEOUT)
+            if (
+                self.limits.max_expansions is not None
+                and self.expanded >= self.limits.max_expansions
+            ):
+                self.stop = "limit"
+                return self.finish(Status.UNSOLVED)
+            self.expanded += 1
+            since_best += 1
+            goal_child = self.expand(node)
+            if goal_child is not None:
+                self.stop = "goal"
+                return self.finish(Status.SOLVED, goal_child)
+            if self.best_improved:
+                since_best = 0
+            if not self.crisp and since_best >= options.patience:
+                self.stop = "patience"
+                break
+        if self.crisp or options.require_goal or self.best == 0:
+            crisp_proof = self.crisp and self.stop == "exhausted"
+            return self.finish(Status.UNSOLVABLE if crisp_proof else Status.UNSOLVED)
+        return self.finish(Status.SOLVED, self.best)
+
+    def expand(self, node: int) -> int | None:
+        """Generate the node's successors; the first goal child in breadth-first search."""
+        nodes, model, options = self.nodes, self.model, self.options
+        self.best_improved = False
+        p = nodes.belief(node)
+        nodes.beliefs[node] = p
+        nodes.changed_atoms[node] = nodes.changed_values[node] = None
+        app = model.applicability(p)
+        candidates = np.flatnonzero((app >= options.min_applicability) & (app > 0.0))
+        if len(candidates) == 0:
+            return None
+        candidates = candidates[np.argsort(-app[candidates], kind="stable")]
+        k = len(candidates)
+        rows, atoms, values = model.attempt_changes(p, candidates, app[candidates])
+        old = p[atoms]
+        columns = self.goal_column[atoms]
+        in_goal = columns >= 0
+        goal_rows, goal_cols = rows[in_goal], columns[in_goal]
+        old_goal, new_goal = old[in_goal], values[in_goal]
+        target = self.goal.target[goal_cols]
+        dh = self.terms(new_goal, target) - self.terms(old_goal, target)
+        h = nodes.h[node] + np.bincount(goal_rows, weights=dh, minlength=k)
+        wanted = self.goal.wanted[goal_cols]
+        tol = options.tolerance
+        dv = (np.abs(new_goal - wanted) > tol).astype(np.int64) - (
+            np.abs(old_goal - wanted) > tol
+        ).astype(np.int64)
+        violations = nodes.violations[node] + np.bincount(goal_rows, weights=dv, minlength=k)
+        keys = self.keys.updated(nodes.key[node], rows, atoms, old, values, k)
+        bounds = np.searchsorted(rows, np.arange(k + 1))
+        costs = model.costs[candidates].tolist()
+        g_parent = nodes.g[node]
+        for r, action in enumerate(candidates.tolist()):
+            self.generated += 1
+            g = g_parent + costs[r]
+            key = keys[r]
+            known = self.best_g.get(key)
+            if known is not None and not (self.reopen and g < known):
+                continue
+            self.best_g[key] = g
+            lo, hi = bounds[r], bounds[r + 1]
+            child = nodes.add(
+                node,
+                action,
+                g,
+                float(h[r]),
+                int(round(violations[r])),
+                key,
+                atoms[lo:hi],
+                values[lo:hi],
+            )
+            if nodes.h[child] < nodes.h[self.best] - options.min_improvement:
+                self.best = child
+                self.best_improved = True
+                if self.progress:
+                    self.progress(
+                        f"best distance {nodes.h[child]:.4f} at g={g}, "
+                        f"expanded {self.expanded}, generated {self.generated}"
+                    )
+            if self.breadth_first and nodes.violations[child] == 0:
+                return child
+            self.push(child)
+        return None

@@ -20,8 +20,10 @@ arity, types) are :mod:`probplan.pddl.check`; the ``load_*`` functions run them.
 
 from __future__ import annotations
 
+import bisect
 import difflib
 import os
+import re
 import threading
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -29,8 +31,13 @@ from typing import Any, NamedTuple
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from probplan.errors import InputError, ProbplanError, SourceLocation, UnsupportedFeature
-from probplan.errors import source_context
+from probplan.errors import (
+    InputError,
+    ProbplanError,
+    SourceLocation,
+    UnsupportedFeature,
+    source_context,
+)
 from probplan.pddl.syntax import (
     EQUALITY,
     OBJECT_TYPE,
@@ -308,7 +315,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
 
     def types(self, children: list[Any]) -> _Section:
         types = []
-        for token, spec in _group_typed(self, children[1:], "type"):
+        for token, spec in _group_typed(children[1:], "type"):
             if spec is None:
                 types.append(TypeDef(token.value, (OBJECT_TYPE,), self._at(token)))
             else:
@@ -327,7 +334,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
 
     def functions(self, children: list[Any]) -> _Section:
         functions = []
-        for skeleton, spec in _group_typed(self, children[1:], "function"):
+        for skeleton, spec in _group_typed(children[1:], "function"):
             kind = "number" if spec is None else spec.types[0]
             if spec is not None and (len(spec.types) > 1 or kind != "number"):
                 raise UnsupportedFeature(
@@ -370,10 +377,16 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
     # -- typed lists
 
     def typed_objects(self, children: list[Any]) -> tuple[TypedName, ...]:
-        return _typed_names(self, children, "object")
+        items: list[Any] = []
+        for child in children:
+            if type(child) is Token and child.type == "OBJECT_NAMES":
+                items.extend(_split_names(self.file, child))
+            else:
+                items.append(child)
+        return _typed_names(self.file, items, "object")
 
     def typed_variables(self, children: list[Any]) -> tuple[TypedName, ...]:
-        return _typed_names(self, children, "variable")
+        return _typed_names(self.file, children, "variable")
 
     def type_spec(self, children: list[Token]) -> _TypeSpec:
         names = children[1:] if children[0].type == "EITHER" else children
@@ -388,17 +401,21 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         name = children[0]
         args = tuple(
             (Variable if t.type == "VARIABLE" else Constant)(
-                t.value, SourceLocation(file, t.line, t.column)  # type: ignore[arg-type]
+                t.value,
+                SourceLocation(file, t.line, t.column),  # type: ignore[arg-type]
             )
             for t in children[1:]
         )
         return Atom(name.value, args, SourceLocation(file, name.line, name.column))  # type: ignore
 
+    def flat_atom(self, children: list[Token]) -> Atom:
+        return _split_atoms(self.file, children[0])[0]
+
     def empty_condition(self, children: list[Any]) -> And:
         return TRUE
 
     def conjunction(self, children: list[Any]) -> And:
-        return And(tuple(children[1:]), self._at(children[0]))
+        return And(_with_atom_runs(self.file, children[1:], None), self._at(children[0]))
 
     def disjunction(self, children: list[Any]) -> Or:
         return Or(tuple(children[1:]), self._at(children[0]))
@@ -419,7 +436,9 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         operator, left, right = children
         if operator.value == EQUALITY and isinstance(left, Token) and isinstance(right, Token):
             if left.type != "NUMBER" and right.type != "NUMBER":
-                return Atom(EQUALITY, (self._make_term(left), self._make_term(right)), self._at(operator))
+                return Atom(
+                    EQUALITY, (self._make_term(left), self._make_term(right)), self._at(operator)
+                )
         raise UnsupportedFeature(
             f"numeric conditions ('({operator.value} ...)' on numbers or functions) "
             "are not supported",
@@ -448,7 +467,8 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         return AndEffect(())
 
     def effect_conjunction(self, children: list[Any]) -> AndEffect:
-        return AndEffect(tuple(children[1:]), self._at(children[0]))
+        effects = _with_atom_runs(self.file, children[1:], AddEffect)
+        return AndEffect(effects, self._at(children[0]))
 
     def delete_effect(self, children: list[Any]) -> DeleteEffect:
         return DeleteEffect(children[1], self._at(children[0]))
@@ -498,18 +518,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         return _Section("objects", children[0], children[1])
 
     def init(self, children: list[Any]) -> _Section:
-        return _Section("init", children[0], children[1:])
-
-    def init_atom(self, children: list[Token]) -> Atom:
-        file = self.file
-        name = children[0]
-        args = tuple(
-            (Variable if t.type == "VARIABLE" else Constant)(
-                t.value, SourceLocation(file, t.line, t.column)  # type: ignore[arg-type]
-            )
-            for t in children[1:]
-        )
-        return Atom(name.value, args, SourceLocation(file, name.line, name.column))  # type: ignore
+        return _Section("init", children[0], _with_atom_runs(self.file, children[1:], None))
 
     def negative_init_atom(self, children: list[Any]) -> object:
         return _NEGATIVE_INIT
@@ -571,9 +580,14 @@ def _collect_sections(builder: _TreeBuilder, sections: list[_Section], kind: str
     return collected
 
 
-def _group_typed(
-    builder: _TreeBuilder, items: list[Any], what: str
-) -> list[tuple[Any, _TypeSpec | None]]:
+class _Name(NamedTuple):
+    """A name split out of an OBJECT_NAMES token: what a Token would carry."""
+
+    value: str
+    location: SourceLocation
+
+
+def _group_typed(items: list[Any], what: str) -> list[tuple[Any, _TypeSpec | None]]:
     """Pair each item of a flat ``a b - t c`` list with the type written after it."""
     grouped: list[tuple[Any, _TypeSpec | None]] = []
     pending: list[Any] = []
@@ -592,16 +606,105 @@ def _group_typed(
     return grouped
 
 
-def _typed_names(builder: _TreeBuilder, items: list[Any], what: str) -> tuple[TypedName, ...]:
-    file = builder.file
+def _typed_names(file: str, items: list[Any], what: str) -> tuple[TypedName, ...]:
     names = []
-    for token, spec in _group_typed(builder, items, what):
-        location = SourceLocation(file, token.line, token.column)
-        if spec is None:
-            names.append(TypedName(token.value, (OBJECT_TYPE,), location))
+    for name, spec in _group_typed(items, what):
+        if type(name) is _Name:
+            location = name.location
         else:
-            names.append(TypedName(token.value, spec.types, location, spec.locations))
+            location = SourceLocation(file, name.line, name.column)
+        if spec is None:
+            names.append(TypedName(name.value, (OBJECT_TYPE,), location))
+        else:
+            names.append(TypedName(name.value, spec.types, location, spec.locations))
     return tuple(names)
+
+
+class _Locator:
+    """Source locations of offsets inside one token, for the tokens the builder splits."""
+
+    def __init__(self, file: str, token: Token) -> None:
+        self.file = file
+        self.line: int = token.line  # type: ignore[assignment]
+        self.column: int = token.column  # type: ignore[assignment]
+        self.line_starts = [0]
+        if "\n" in token.value:
+            self.line_starts += [match.end() for match in _NEWLINE.finditer(token.value)]
+
+    def __call__(self, offset: int) -> SourceLocation:
+        row = bisect.bisect_right(self.line_starts, offset) - 1
+        column = offset - self.line_starts[row] + (self.column if row == 0 else 1)
+        return SourceLocation(self.file, self.line + row, column)
+
+
+_NEWLINE = re.compile(r"\n")
+_WORD = re.compile(r"[^\s()]+")
+_NAME_OR_COMMENT = re.compile(r";[^\n]*|[^\s;]+")
+_ATOM_OR_COMMENT = re.compile(r";[^\n]*|\(\s*([^\s()]+)([^()]*)\)")
+
+
+def _split_atoms(file: str, token: Token) -> list[Atom]:
+    """The atoms of a FLAT_ATOM or FLAT_ATOMS token, each part at its exact position.
+
+    The hot loop of parsing a large :init, hence written out: the common atom, on one
+    line, gets its columns by offset arithmetic; the rest asks the locator.
+    """
+    text = token.value
+    locate = _Locator(file, token)
+    line_starts = locate.line_starts
+    atoms = []
+    for part in _ATOM_OR_COMMENT.finditer(text):
+        name = part[1]
+        if name is None:  # a comment between atoms
+            continue
+        start = part.start(1)
+        if "\n" in part[0]:
+            args = tuple(
+                (Variable if word[0][0] == "?" else Constant)(word[0], locate(word.start()))
+                for word in _WORD.finditer(text, part.start(2), part.end(2))
+            )
+            atoms.append(Atom(name, args, locate(start)))
+            continue
+        row = bisect.bisect_right(line_starts, start) - 1
+        line = locate.line + row
+        shift = (locate.column if row == 0 else 1) - line_starts[row]
+        args = tuple(
+            [
+                (Variable if word[0][0] == "?" else Constant)(
+                    word[0], SourceLocation(file, line, shift + word.start())
+                )
+                for word in _WORD.finditer(text, part.start(2), part.end(2))
+            ]
+        )
+        atoms.append(Atom(name, args, SourceLocation(file, line, shift + start)))
+    return atoms
+
+
+def _split_names(file: str, token: Token) -> list[_Name]:
+    """The names of an OBJECT_NAMES token, each at its exact position."""
+    locate = _Locator(file, token)
+    return [
+        _Name(word[0], locate(word.start()))
+        for word in _NAME_OR_COMMENT.finditer(token.value)
+        if word[0][0] != ";"
+    ]
+
+
+def _with_atom_runs(file: str, children: list[Any], wrap: Any) -> tuple[Any, ...]:
+    """Children of a conjunction or :init, with FLAT_ATOMS runs split into atoms.
+
+    ``wrap`` turns an atom into the node its context needs (an AddEffect in effects).
+    """
+    if not any(type(child) is Token for child in children):
+        return tuple(children)
+    result: list[Any] = []
+    for child in children:
+        if type(child) is Token:
+            atoms = _split_atoms(file, child)
+            result.extend(atoms if wrap is None else (wrap(atom, atom.location) for atom in atoms))
+        else:
+            result.append(child)
+    return tuple(result)
 
 
 # --- syntax errors ---------------------------------------------------------------------
@@ -630,21 +733,82 @@ _TERMINAL_WORDS: dict[str, str] = {
 _UNMENTIONED = frozenset({"UNSUPPORTED_SECTION", "PREFERENCE", "PREFERENCE_NAME", "ARITHMETIC"})
 # The order in which expected things are listed: names first, punctuation last.
 _ORDER = [
-    "DEFINE", "DOMAIN", "PROBLEM", "DOMAIN_REFERENCE", "REQUIREMENTS", "TYPES", "CONSTANTS",
-    "PREDICATES", "FUNCTIONS", "ACTION", "DERIVED", "OBJECTS", "INIT", "GOAL", "METRIC",
-    "_PARAMETERS", "_PRECONDITION", "_EFFECT", "DOMAIN_NAME", "PROBLEM_NAME", "ACTION_NAME",
-    "PREDICATE_NAME", "FUNCTION_NAME", "TYPE_NAME", "VARIABLE", "OBJECT_NAME", "NUMBER",
-    "REQUIREMENT_FLAG", "AND", "OR", "NOT", "IMPLY", "EXISTS", "FORALL", "WHEN", "ASSIGNMENT",
-    "EITHER", "COMPARISON", "OPTIMIZATION", "MINUS", "LPAR", "RPAR", "$END",
+    "DEFINE",
+    "DOMAIN",
+    "PROBLEM",
+    "DOMAIN_REFERENCE",
+    "REQUIREMENTS",
+    "TYPES",
+    "CONSTANTS",
+    "PREDICATES",
+    "FUNCTIONS",
+    "ACTION",
+    "DERIVED",
+    "OBJECTS",
+    "INIT",
+    "GOAL",
+    "METRIC",
+    "_PARAMETERS",
+    "_PRECONDITION",
+    "_EFFECT",
+    "DOMAIN_NAME",
+    "PROBLEM_NAME",
+    "ACTION_NAME",
+    "PREDICATE_NAME",
+    "FUNCTION_NAME",
+    "TYPE_NAME",
+    "VARIABLE",
+    "OBJECT_NAME",
+    "NUMBER",
+    "REQUIREMENT_FLAG",
+    "AND",
+    "OR",
+    "NOT",
+    "IMPLY",
+    "EXISTS",
+    "FORALL",
+    "WHEN",
+    "ASSIGNMENT",
+    "EITHER",
+    "COMPARISON",
+    "OPTIMIZATION",
+    "MINUS",
+    "LPAR",
+    "RPAR",
+    "$END",
 ]
 _SECTION_TERMINALS = frozenset(
-    {"REQUIREMENTS", "TYPES", "CONSTANTS", "PREDICATES", "FUNCTIONS", "ACTION", "DERIVED",
-     "DOMAIN_REFERENCE", "OBJECTS", "INIT", "GOAL", "METRIC", "_PARAMETERS", "_PRECONDITION",
-     "_EFFECT"}
+    {
+        "REQUIREMENTS",
+        "TYPES",
+        "CONSTANTS",
+        "PREDICATES",
+        "FUNCTIONS",
+        "ACTION",
+        "DERIVED",
+        "DOMAIN_REFERENCE",
+        "OBJECTS",
+        "INIT",
+        "GOAL",
+        "METRIC",
+        "_PARAMETERS",
+        "_PRECONDITION",
+        "_EFFECT",
+    }
 )
 _KEYWORDS = (
-    "and", "or", "not", "imply", "exists", "forall", "when", "either", "increase",
-    "define", "domain", "problem",
+    "and",
+    "or",
+    "not",
+    "imply",
+    "exists",
+    "forall",
+    "when",
+    "either",
+    "increase",
+    "define",
+    "domain",
+    "problem",
 )
 
 
@@ -653,8 +817,19 @@ def _spelling(terminal: str) -> str | None:
     if terminal in _SECTION_TERMINALS:
         name = terminal.strip("_").lower()
         return ":domain" if name == "domain_reference" else ":" + name
-    if terminal in {"DEFINE", "DOMAIN", "PROBLEM", "AND", "OR", "NOT", "IMPLY", "EXISTS",
-                    "FORALL", "WHEN", "EITHER"}:
+    if terminal in {
+        "DEFINE",
+        "DOMAIN",
+        "PROBLEM",
+        "AND",
+        "OR",
+        "NOT",
+        "IMPLY",
+        "EXISTS",
+        "FORALL",
+        "WHEN",
+        "EITHER",
+    }:
         return terminal.lower()
     return None
 
@@ -760,4 +935,3 @@ def _previous_token(error: UnexpectedToken) -> Token | None:
     parser = getattr(error, "interactive_parser", None)
     stack: list[Any] = parser.parser_state.value_stack if parser is not None else []
     return stack[-1] if stack and isinstance(stack[-1], Token) else None
-

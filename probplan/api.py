@@ -1,0 +1,79 @@
+"""The Python API: parse, ground, validate — the pipeline's stages as plain functions.
+
+    >>> from probplan import api
+    >>> domain, problem = api.load("domains/blocksworld/domain.pddl",
+    ...                            "domains/blocksworld/stack-3.pddl")
+    >>> task = api.ground(domain, problem)
+    >>> len(task.actions), task.atoms[0]
+    (18, '(clear a)')
+
+Every function raises :class:`probplan.errors.InputError` (or ``UnsupportedFeature``) with
+file, line and column for bad input; nothing here prints or exits.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable
+
+from probplan.commands.report import StageTimes
+from probplan.ground import GroundingStatistics
+from probplan.ground import ground as _ground
+from probplan.pddl import syntax as ast
+from probplan.pddl.parser import load_domain, load_problem
+from probplan.pddl.plan import PlanStep, parse_plan
+from probplan.task import Task
+from probplan.validate import Validation
+from probplan.validate import validate as _validate
+
+__all__ = ["load", "ground", "load_task", "load_plan", "validate", "Task", "Validation"]
+
+
+def load(domain_path: str | Path, problem_path: str | Path) -> tuple[ast.Domain, ast.Problem]:
+    """Parse a domain and a PDDL problem and check them against each other."""
+    domain = load_domain(domain_path)
+    return domain, load_problem(problem_path, domain)
+
+
+def ground(
+    domain: ast.Domain,
+    problem: ast.Problem,
+    uncertain: Iterable[ast.Atom] = (),
+    *,
+    prune_irrelevant: bool = True,
+    statistics: GroundingStatistics | None = None,
+) -> Task:
+    """Ground to a compiled task; ``uncertain`` init atoms are never treated as static."""
+    return _ground(
+        domain, problem, uncertain, prune_irrelevant=prune_irrelevant, statistics=statistics
+    )
+
+
+def load_task(
+    domain_path: str | Path,
+    problem_path: str | Path,
+    *,
+    times: StageTimes | None = None,
+    prune_irrelevant: bool = True,
+    statistics: GroundingStatistics | None = None,
+) -> Task:
+    """Parse and ground in one call, timing the ``parse`` and ``ground`` stages."""
+    times = times or StageTimes()
+    with times.stage("parse"):
+        domain, problem = load(domain_path, problem_path)
+    with times.stage("ground"):
+        return ground(domain, problem, prune_irrelevant=prune_irrelevant, statistics=statistics)
+
+
+def load_plan(path: str | Path) -> tuple[PlanStep, ...]:
+    """Read a plan file: one ``(action arg ...)`` per line, ``;`` comments."""
+    from probplan.pddl.parser import read_source
+
+    return parse_plan(read_source(path), str(path))
+
+
+def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable) -> Validation:
+    """Check a plan (steps with ``name`` and ``args``, or plan lines as strings)."""
+    steps = [parse_plan(step, "<plan>")[0] if isinstance(step, str) else step for step in plan]
+    return _validate(domain, problem, steps)
+

@@ -1,0 +1,90 @@
+"""``probplan ground DOMAIN PROBLEM``: ground a problem and report what came out of it.
+
+Prints the counts of the compiled task (atoms, actions, axioms) and the time per stage;
+``--json`` gives the same as one object, ``--list`` the ground atoms, actions and axioms
+themselves, which is how one inspects what the grounder made of a domain.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from probplan import api
+from probplan.commands.report import StageTimes
+from probplan.ground import GroundingStatistics
+from probplan.task import Task
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("domain", help="the domain file (.pddl)")
+    parser.add_argument("problem", help="the problem file (.pddl, or a probabilistic .json)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--list", action="store_true", help="also print the ground atoms, actions and axioms"
+    )
+    parser.add_argument(
+        "--keep-irrelevant",
+        action="store_true",
+        help="skip the backward relevance analysis (keep actions that cannot matter for the goal)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    times = StageTimes()
+    statistics = GroundingStatistics()
+    task = api.load_task(
+        args.domain,
+        args.problem,
+        times=times,
+        prune_irrelevant=not args.keep_irrelevant,
+        statistics=statistics,
+    )
+    counts = {
+        "atoms": task.num_atoms,
+        "basic_atoms": task.num_basic,
+        "derived_atoms": task.num_atoms - task.num_basic,
+        "actions": len(task.actions),
+        "axioms": len(task.axioms),
+        "conditional_effects": sum(len(a.conditional) for a in task.actions),
+        "reachable_facts": statistics.reachable_facts,
+        "actions_before_relevance": statistics.actions_before_relevance,
+    }
+    if args.json:
+        out = dict(counts, time={k: round(v, 6) for k, v in times.seconds.items()})
+        if args.list:
+            out["task"] = _listing(task)
+        print(json.dumps(out))
+        return 0
+    for name, value in counts.items():
+        print(f"{name}: {value}")
+    print("time: " + ", ".join(f"{k} {v:.3f}s" for k, v in times.seconds.items()))
+    if args.list:
+        listing = _listing(task)
+        sys.stdout.write("\n".join(["", "atoms:", *listing["atoms"], "", "actions:", *listing["actions"]]))
+        if listing["axioms"]:
+            sys.stdout.write("\n\naxioms:\n" + "\n".join(listing["axioms"]))
+        sys.stdout.write("\n")
+    return 0
+
+
+def _listing(task: Task) -> dict[str, list[str]]:
+    def atoms(ids, negated=False) -> str:
+        return " ".join(f"(not {task.atoms[i]})" if negated else task.atoms[i] for i in ids)
+
+    actions = []
+    for a in task.actions:
+        parts = [f"{a.name} cost {a.cost}", f"  pre: {atoms(a.pre_pos)} {atoms(a.pre_neg, True)}".rstrip()]
+        parts.append(f"  eff: {atoms(a.add)} {atoms(a.delete, True)}".rstrip())
+        for c in a.conditional:
+            parts.append(
+                f"  when {atoms(c.condition_pos)} {atoms(c.condition_neg, True)}: "
+                f"{atoms(c.add)} {atoms(c.delete, True)}"
+            )
+        actions.append("\n".join(parts))
+    axioms = [
+        f"layer {ax.layer}: {task.atoms[ax.head]} <- {atoms(ax.body_pos)} {atoms(ax.body_neg, True)}".rstrip()
+        for ax in task.axioms
+    ]
+    return {"atoms": list(task.atoms), "actions": actions, "axioms": axioms}

@@ -1,0 +1,231 @@
+"""Relaxed reachability: a fixpoint over possibly-true facts, with compiled joins.
+
+The rules are positive Datalog rules (the relaxed conditions of probplan/normalize.py):
+``head(vars) :- atom_1, ..., atom_k, filters``.  Evaluation is fact-at-a-time: every new
+fact, when taken from the queue, is inserted into the indices and then joined, in every
+rule where it can match, with the facts taken before it.  A binding is therefore found
+exactly when the last of its facts is processed, and never twice for one trigger.
+
+For speed each (rule, triggering atom) pair is compiled once into a Python function of
+nested loops over hash indices, with the join order chosen by selectivity: atoms whose
+arguments are all bound first (pure lookups), then those with the most bound arguments,
+smaller static relations before larger ones.  Filters (equality, negated static atoms)
+run as soon as their variables are bound.  Facts and indices keep insertion order, so the
+exploration order — and with it the numbering of the task — is the same on every run.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+from typing import Callable
+
+from probplan.normalize import Literal
+from probplan.pddl.syntax import EQUALITY
+
+Fact = tuple[str, ...]
+Handler = Callable[[tuple[str, ...]], None]
+
+
+@dataclass(frozen=True)
+class CompiledRule:
+    atoms: tuple[Literal, ...]
+    filters: tuple[Literal, ...]
+    head: tuple[str, ...]  # the variables whose binding the handler receives, in order
+    handler: Handler
+
+
+class Exploration:
+    """The fact store, its join indices and the queue of facts not yet processed."""
+
+    def __init__(self, static_sizes: dict[str, int], certain: dict[str, set[Fact]]) -> None:
+        self.facts: dict[str, dict[Fact, None]] = {}
+        self.indices: dict[tuple[str, tuple[int, ...]], dict] = {}
+        self._index_positions: dict[str, list[tuple[int, ...]]] = {}
+        self._triggers: dict[str, list[Callable[[Fact], None]]] = {}
+        self._initial_joins: list[Callable[[], None]] = []
+        self._queue: deque[tuple[str, Fact]] = deque()
+        self._static_sizes = static_sizes
+        self._certain = certain  # for negated static filters: facts certainly true
+        self._counter = 0
+
+    # --- facts ---------------------------------------------------------------------
+
+    def add(self, predicate: str, fact: Fact) -> None:
+        """A fact becomes reachable; it is joined once it is taken from the queue."""
+        known = self.facts.setdefault(predicate, {})
+        if fact not in known:
+            known[fact] = None
+            self._queue.append((predicate, fact))
+
+    def holds(self, predicate: str, fact: Fact) -> bool:
+        return fact in self.facts.get(predicate, ())
+
+    def _index(self, predicate: str, positions: tuple[int, ...]) -> dict:
+        key = (predicate, positions)
+        index = self.indices.get(key)
+        if index is None:
+            index = {}
+            self.indices[key] = index
+            self._index_positions.setdefault(predicate, []).append(positions)
+        return index
+
+    def _insert(self, predicate: str, fact: Fact) -> None:
+        for positions in self._index_positions.get(predicate, ()):
+            index = self.indices[(predicate, positions)]
+            if len(positions) == 1:
+                key: object = fact[positions[0]]
+            else:
+                key = tuple(fact[p] for p in positions)
+            bucket = index.get(key)
+            if bucket is None:
+                index[key] = [fact]
+            else:
+                bucket.append(fact)
+
+    # --- rules ---------------------------------------------------------------------
+
+    def add_rule(self, rule: CompiledRule) -> None:
+        """Compile the rule's joins; call before :meth:`run`."""
+        if not rule.atoms:
+            self._initial_joins.append(self._compile(rule, None))
+            return
+        for i, atom in enumerate(rule.atoms):
+            self._triggers.setdefault(atom.predicate, []).append(self._compile(rule, i))
+        driver = min(
+            range(len(rule.atoms)),
+            key=lambda i: self._static_sizes.get(rule.atoms[i].predicate, 1 << 30),
+        )
+        trigger = self._compile(rule, driver)
+        processed = self._index(rule.atoms[driver].predicate, ())
+
+        def initial_join() -> None:
+            for fact in list(processed.get((), ())):
+                trigger(fact)
+
+        self._initial_joins.append(initial_join)
+
+    def run(self) -> None:
+        """Process every queued fact until nothing new is reachable."""
+        queue = self._queue
+        initial = list(queue)
+        queue.clear()
+        for predicate, fact in initial:  # the initial facts are joined all at once
+            self._insert(predicate, fact)
+        for join in self._initial_joins:
+            join()
+        triggers = self._triggers
+        while queue:
+            predicate, fact = queue.popleft()
+            self._insert(predicate, fact)
+            for trigger in triggers.get(predicate, ()):
+                trigger(fact)
+
+    # --- the join compiler ---------------------------------------------------------
+
+    def _compile(self, rule: CompiledRule, first: int | None) -> Callable:
+        """Generate ``trigger(fact)`` (or ``join()`` for a rule without atoms)."""
+        namespace: dict[str, object] = {"handler": rule.handler}
+        lines: list[str] = []
+        bound: dict[str, str] = {}  # variable -> Python local name
+        pending = list(rule.filters)
+        indent = "    "
+
+        def local(var: str) -> str:
+            name = f"v{len(bound)}"
+            bound[var] = name
+            return name
+
+        def constant(value: str) -> str:
+            name = f"c{len(namespace)}"
+            namespace[name] = value
+            return name
+
+        def term(arg: str) -> str:
+            return bound[arg] if arg in bound else constant(arg)
+
+        def emit_filters() -> None:
+            nonlocal pending
+            still = []
+            for lit in pending:
+                if not all(a in bound for a in lit.args if a.startswith("?")):
+                    still.append(lit)
+                    continue
+                args = [term(a) if a.startswith("?") else constant(a) for a in lit.args]
+                if lit.predicate == EQUALITY:
+                    op = "!=" if lit.negated else "=="
+                    lines.append(f"{indent * depth}if not ({args[0]} {op} {args[1]}): {skip}")
+                else:  # a negated static atom: false if it is certainly true
+                    name = constant_set(lit.predicate)
+                    tup = "(" + "".join(f"{a}, " for a in args) + ")"
+                    lines.append(f"{indent * depth}if {tup} in {name}: {skip}")
+            pending = still
+
+        def constant_set(predicate: str) -> str:
+            name = f"s{len(namespace)}"
+            namespace[name] = self._certain.get(predicate, set())
+            return name
+
+        order = self._join_order(rule, first)
+        if first is None:
+            lines.append("def join():")
+        else:
+            lines.append("def trigger(fact):")
+        depth = 1
+        skip = "return"
+        for step, i in enumerate(order):
+            atom = rule.atoms[i]
+            key_positions: tuple[int, ...] = ()
+            if step == 0 and first is not None:
+                fact_name = "fact"
+            else:
+                key_positions = tuple(
+                    j for j, a in enumerate(atom.args) if not a.startswith("?") or a in bound
+                )
+                index_name = f"i{len(namespace)}"
+                namespace[index_name] = self._index(atom.predicate, key_positions)
+                keys = [term(atom.args[j]) for j in key_positions]
+                key = keys[0] if len(keys) == 1 else "(" + "".join(f"{k}, " for k in keys) + ")"
+                fact_name = f"f{step}"
+                lines.append(f"{indent * depth}for {fact_name} in {index_name}.get({key}, ()):")
+                depth += 1
+                skip = "continue"
+            checks = []
+            for j, arg in enumerate(atom.args):
+                if j in key_positions:
+                    continue
+                value = f"{fact_name}[{j}]"
+                if not arg.startswith("?"):
+                    checks.append(f"{value} != {constant(arg)}")
+                elif arg in bound:  # a variable repeated within the atom, or the trigger's
+                    checks.append(f"{value} != {bound[arg]}")
+                else:
+                    lines.append(f"{indent * depth}{local(arg)} = {value}")
+            for check in checks:
+                lines.append(f"{indent * depth}if {check}: {skip}")
+            emit_filters()
+        emit_filters()
+        head = "(" + "".join(f"{bound[v]}, " for v in rule.head) + ")"
+        lines.append(f"{indent * depth}handler({head})")
+        source = "\n".join(lines)
+        exec(compile(source, f"<join {self._counter}>", "exec"), namespace)
+        self._counter += 1
+        return namespace["join" if first is None else "trigger"]  # type: ignore[return-value]
+
+    def _join_order(self, rule: CompiledRule, first: int | None) -> list[int]:
+        remaining = [i for i in range(len(rule.atoms)) if i != first]
+        order = [] if first is None else [first]
+        bound = set() if first is None else set(rule.atoms[first].args)
+        while remaining:
+
+            def cost(i: int) -> tuple:
+                args = rule.atoms[i].args
+                free = {a for a in args if a.startswith("?") and a not in bound}
+                size = self._static_sizes.get(rule.atoms[i].predicate, 1 << 30)
+                return (len(free) > 0, -(len(args) - len(free)), size, i)
+
+            best = min(remaining, key=cost)
+            remaining.remove(best)
+            order.append(best)
+            bound.update(rule.atoms[best].args)
+        return order

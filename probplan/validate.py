@@ -1,0 +1,309 @@
+"""Plan validation on the lifted semantics of the syntax tree.
+
+This deliberately shares nothing with normalisation and grounding: it executes the plan
+on the parsed domain directly — quantifiers range over the objects when they are met,
+derived predicates are computed by a stratified bottom-up fixpoint over their definitions,
+conditional effects are evaluated on the state before the action — so that a grounding bug
+cannot hide behind a validator built on the same code.  It is slow by design and meant
+for checking plans, not for search.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Iterable, Protocol, Sequence
+
+from probplan.pddl import syntax as ast
+
+GroundAtom = tuple[str, tuple[str, ...]]
+
+
+class PlanStep(Protocol):
+    """One action of a plan (probplan.pddl.plan.PlanStep): name and arguments."""
+
+    name: str
+    args: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Validation:
+    valid: bool
+    cost: int  # the plan's cost: total-cost under a metric, else its length
+    steps: int  # how many actions were applied
+    reason: str | None = None  # why not, naming the step, the action and the condition
+    failed_step: int | None = None  # 1-based
+
+
+class _World:
+    """Objects, types and the evaluation of conditions in a state."""
+
+    def __init__(self, domain: ast.Domain, problem: ast.Problem) -> None:
+        self.domain = domain
+        parents = {t.name: t.parents for t in domain.types}
+        self.objects_of: dict[str, list[str]] = {}
+        for obj in (*domain.constants, *problem.objects):
+            for declared in obj.types:
+                for t in _ancestors(declared, parents):
+                    members = self.objects_of.setdefault(t, [])
+                    if obj.name not in members:
+                        members.append(obj.name)
+        self.functions = {
+            (f.function.name, tuple(a.name for a in f.function.args)): f.value
+            for f in problem.numeric_init
+        }
+        self.actions = {a.name: a for a in domain.actions}
+        self.derived_defs: dict[str, list[ast.DerivedDef]] = {}
+        for d in domain.derived:
+            self.derived_defs.setdefault(d.predicate, []).append(d)
+        self.strata = _strata(domain.derived)
+
+    def members(self, types: Sequence[str]) -> list[str]:
+        result: list[str] = []
+        for t in types:
+            for o in self.objects_of.get(t, ()):
+                if o not in result:
+                    result.append(o)
+        return result
+
+    # --- conditions ------------------------------------------------------------------
+
+    def holds(self, cond: ast.Condition, env: dict[str, str], state: set[GroundAtom]) -> bool:
+        if isinstance(cond, ast.Atom):
+            args = _bind(cond.args, env)
+            if cond.predicate == ast.EQUALITY:
+                return args[0] == args[1]
+            return (cond.predicate, args) in state
+        if isinstance(cond, ast.Not):
+            return not self.holds(cond.arg, env, state)
+        if isinstance(cond, ast.And):
+            return all(self.holds(c, env, state) for c in cond.args)
+        if isinstance(cond, ast.Or):
+            return any(self.holds(c, env, state) for c in cond.args)
+        if isinstance(cond, ast.Imply):
+            return not self.holds(cond.antecedent, env, state) or self.holds(
+                cond.consequent, env, state
+            )
+        quantify = all if isinstance(cond, ast.Forall) else any
+        return quantify(
+            self.holds(cond.body, inner, state) for inner in self.bindings(cond.params, env)
+        )
+
+    def bindings(self, params: Sequence[ast.TypedName], env: dict[str, str]):
+        for values in itertools.product(*(self.members(p.types) for p in params)):
+            inner = dict(env)
+            inner.update(zip((p.name for p in params), values))
+            yield inner
+
+    def unmet(self, cond: ast.Condition, env: dict[str, str], state: set[GroundAtom]) -> str:
+        """The first conjunct that fails, as ground PDDL text, for the error message."""
+        if isinstance(cond, ast.And):
+            for c in cond.args:
+                if not self.holds(c, env, state):
+                    return self.unmet(c, env, state)
+        if isinstance(cond, ast.Forall):
+            for inner in self.bindings(cond.params, env):
+                if not self.holds(cond.body, inner, state):
+                    return self.unmet(cond.body, inner, state)
+        return _show(cond, env)
+
+    # --- derived predicates ----------------------------------------------------------------
+
+    def with_derived(self, basic: set[GroundAtom]) -> set[GroundAtom]:
+        """The state's basic atoms plus every derived atom, stratum by stratum."""
+        state = set(basic)
+        for stratum in self.strata:
+            changed = True
+            while changed:
+                changed = False
+                for predicate in stratum:
+                    for definition in self.derived_defs[predicate]:
+                        for env in self.bindings(definition.params, {}):
+                            args = tuple(env[p.name] for p in definition.params)
+                            if (predicate, args) not in state and self.holds(
+                                definition.body, env, state
+                            ):
+                                state.add((predicate, args))
+                                changed = True
+        return state
+
+    # --- effects ------------------------------------------------------------------------
+
+    def effects(
+        self,
+        effect: ast.Effect,
+        env: dict[str, str],
+        state: set[GroundAtom],
+        adds: set[GroundAtom],
+        dels: set[GroundAtom],
+    ) -> int:
+        """Collect the fired adds and deletes; returns the cost increase."""
+        if isinstance(effect, ast.AddEffect):
+            adds.add((effect.atom.predicate, _bind(effect.atom.args, env)))
+        elif isinstance(effect, ast.DeleteEffect):
+            dels.add((effect.atom.predicate, _bind(effect.atom.args, env)))
+        elif isinstance(effect, ast.AndEffect):
+            return sum(self.effects(e, env, state, adds, dels) for e in effect.effects)
+        elif isinstance(effect, ast.ForallEffect):
+            return sum(
+                self.effects(effect.effect, inner, state, adds, dels)
+                for inner in self.bindings(effect.params, env)
+            )
+        elif isinstance(effect, ast.WhenEffect):
+            if self.holds(effect.condition, env, state):
+                return self.effects(effect.effect, env, state, adds, dels)
+        elif isinstance(effect, ast.IncreaseCost):
+            amount = effect.amount
+            if isinstance(amount, int):
+                return amount
+            key = (amount.name, _bind(amount.args, env))
+            if key not in self.functions:
+                raise _Invalid(f"the cost {_show_function(key)} has no value in :init")
+            return self.functions[key]
+        return 0
+
+
+class _Invalid(Exception):
+    pass
+
+
+def validate(
+    domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep]
+) -> Validation:
+    """Execute ``plan`` from the initial state and check every precondition and the goal."""
+    world = _World(domain, problem)
+    basic = {(a.predicate, tuple(t.name for t in a.args)) for a in problem.init}
+    state = world.with_derived(basic)
+    uses_metric = problem.metric is not None
+    cost = 0
+    steps = list(plan)
+    for number, step in enumerate(steps, start=1):
+        where = f"step {number}, {_show_step(step)}"
+        action = world.actions.get(step.name.lower())
+        if action is None:
+            return Validation(False, cost, number - 1, f"{where}: no action named '{step.name}'", number)
+        if len(step.args) != len(action.params):
+            return Validation(
+                False, cost, number - 1,
+                f"{where}: '{action.name}' takes {len(action.params)} arguments, "
+                f"the plan gives {len(step.args)}",
+                number,
+            )
+        env: dict[str, str] = {}
+        for param, arg in zip(action.params, step.args):
+            arg = arg.lower()
+            if arg not in world.members(param.types):
+                expected = " or ".join(param.types)
+                return Validation(
+                    False, cost, number - 1,
+                    f"{where}: argument {param.name} = '{arg}' is not an object of type {expected}",
+                    number,
+                )
+            env[param.name] = arg
+        if not world.holds(action.precondition, env, state):
+            unmet = world.unmet(action.precondition, env, state)
+            return Validation(False, cost, number - 1, f"{where}: precondition {unmet} does not hold", number)
+        adds: set[GroundAtom] = set()
+        dels: set[GroundAtom] = set()
+        try:
+            increase = world.effects(action.effect, env, state, adds, dels)
+        except _Invalid as problem_with_cost:
+            return Validation(False, cost, number - 1, f"{where}: {problem_with_cost}", number)
+        cost += increase if uses_metric else 1
+        basic = (basic - dels) | adds
+        state = world.with_derived(basic)
+    if not world.holds(problem.goal, {}, state):
+        unmet = world.unmet(problem.goal, {}, state)
+        return Validation(False, cost, len(steps), f"after the last step: goal {unmet} does not hold")
+    return Validation(True, cost, len(steps))
+
+
+# --- helpers ----------------------------------------------------------------------------------
+
+
+def _bind(args: Sequence[ast.Term], env: dict[str, str]) -> tuple[str, ...]:
+    return tuple(env[t.name] if isinstance(t, ast.Variable) else t.name for t in args)
+
+
+def _ancestors(type_name: str, parents: dict[str, tuple[str, ...]]) -> list[str]:
+    seen: list[str] = []
+    todo = [type_name]
+    while todo:
+        t = todo.pop()
+        if t not in seen:
+            seen.append(t)
+            todo.extend(p for p in parents.get(t, ()) if p != t)
+    if ast.OBJECT_TYPE not in seen:
+        seen.append(ast.OBJECT_TYPE)
+    return seen
+
+
+def _strata(derived: Sequence[ast.DerivedDef]) -> list[list[str]]:
+    """Derived predicates grouped by stratum: negative dependencies point to lower strata."""
+    names = list(dict.fromkeys(d.predicate for d in derived))
+    level = dict.fromkeys(names, 0)
+
+    def negative_uses(cond: ast.Condition, negated: bool, out: list[tuple[str, bool]]) -> None:
+        if isinstance(cond, ast.Atom):
+            if cond.predicate in level:
+                out.append((cond.predicate, negated))
+        elif isinstance(cond, ast.Not):
+            negative_uses(cond.arg, not negated, out)
+        elif isinstance(cond, (ast.And, ast.Or)):
+            for c in cond.args:
+                negative_uses(c, negated, out)
+        elif isinstance(cond, ast.Imply):
+            negative_uses(cond.antecedent, not negated, out)
+            negative_uses(cond.consequent, negated, out)
+        else:
+            # a quantifier; under negation exists/forall swap, which does not matter here
+            negative_uses(cond.body, negated, out)
+
+    uses = []
+    for d in derived:
+        found: list[tuple[str, bool]] = []
+        negative_uses(d.body, False, found)
+        uses.extend((d.predicate, p, neg) for p, neg in found)
+    for _ in range(len(names) + 1):
+        changed = False
+        for head, body, neg in uses:
+            if level[head] < level[body] + neg:
+                level[head] = level[body] + neg
+                changed = True
+        if not changed:
+            break
+    strata: list[list[str]] = [[] for _ in range(max(level.values(), default=-1) + 1)]
+    for name in names:
+        strata[level[name]].append(name)
+    return strata
+
+
+def _show_step(step: PlanStep) -> str:
+    return "(" + " ".join((step.name, *step.args)).lower() + ")"
+
+
+def _show_function(key: tuple[str, tuple[str, ...]]) -> str:
+    return "(" + " ".join((key[0], *key[1])) + ")"
+
+
+def _show(cond: ast.Condition, env: dict[str, str]) -> str:
+    """A condition as PDDL text with the variables of ``env`` replaced by their objects."""
+    if isinstance(cond, ast.Atom):
+        return "(" + " ".join((cond.predicate, *_bind_loose(cond.args, env))) + ")"
+    if isinstance(cond, ast.Not):
+        return f"(not {_show(cond.arg, env)})"
+    if isinstance(cond, (ast.And, ast.Or)):
+        word = "and" if isinstance(cond, ast.And) else "or"
+        return f"({word} " + " ".join(_show(c, env) for c in cond.args) + ")"
+    if isinstance(cond, ast.Imply):
+        return f"(imply {_show(cond.antecedent, env)} {_show(cond.consequent, env)})"
+    word = "forall" if isinstance(cond, ast.Forall) else "exists"
+    params = " ".join(
+        f"{p.name} - {p.types[0] if len(p.types) == 1 else '(either ' + ' '.join(p.types) + ')'}"
+        for p in cond.params
+    )
+    return f"({word} ({params}) {_show(cond.body, env)})"
+
+
+def _bind_loose(args: Sequence[ast.Term], env: dict[str, str]) -> list[str]:
+    return [env.get(t.name, t.name) if isinstance(t, ast.Variable) else t.name for t in args]

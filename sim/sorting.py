@@ -52,7 +52,8 @@ TABLE_JITTER = 0.02
 
 class ObjectSortingEnv(TabletopEnv):
     domain_name = "sorting"
-    camera = Camera(eye=(0.0, -0.62, 1.42), target=(0.0, 0.0, 0.62), fov=50.0)
+    camera = Camera(eye=(0.0, -0.72, 1.38), target=(0.0, 0.0, 0.69), fov=44.0)
+    carry_height = 0.2  # over the rims, in the picture
 
     def __init__(self, items: int = 8, **options: Any):
         self.item_names = tuple(f"item_{i}" for i in range(items))

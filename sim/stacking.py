@@ -45,7 +45,7 @@ def cube_colour(index: int) -> Rgba:
 
 class BlockStackingEnv(TabletopEnv):
     domain_name = "blocksworld"
-    camera = Camera(eye=(0.0, -0.62, 1.08), target=(0.0, 0.0, 0.68), fov=48.0)
+    camera = Camera(eye=(0.0, -0.78, 1.22), target=(0.0, 0.02, 0.76), fov=45.0)
 
     def __init__(
         self, blocks: int = 8, *, cube_size: float = 0.05, max_height: int = 4, **options: Any

@@ -28,6 +28,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--noise", type=float, default=0.0, help="placement noise, std. dev. in metres"
     )
+    parser.add_argument("--search", default="astar", help="search of the planner (default astar)")
+    parser.add_argument("--heuristic", default="lmcut", help="its heuristic (default lmcut)")
     stacking = parser.add_argument_group("stacking")
     stacking.add_argument("--blocks", type=int, default=8, help="number of cubes (default 8)")
     stacking.add_argument("--towers", action="store_true", help="start from random towers")
@@ -58,7 +60,15 @@ def run(args: argparse.Namespace) -> int:
     env, task, options = _scene(args, size)
     start = time.perf_counter()
     with env:
-        demo = record(env, task, seed=args.seed, images=args.images, **options)
+        demo = record(
+            env,
+            task,
+            seed=args.seed,
+            images=args.images,
+            search=args.search,
+            heuristic=args.heuristic,
+            **options,
+        )
         vocabulary = env.schemas.vocabulary()
         labels = env.layout.labels()
     elapsed = time.perf_counter() - start

@@ -1,9 +1,10 @@
 """Recording demonstrations: plan from the scene's ground truth to the goal, execute, record.
 
 The plan comes from the project's discrete planner on the problem the geometry defines
-(the atoms read off the scene, the task's goal).  Execution checks every step against the
-domain's prediction; if the scene diverges (a noisy placement missed its target), the rest
-is planned again from the atoms the scene now shows, at most ``max_replans`` times.
+(the atoms read off the scene, the task's goal), optimal by default.  Execution checks
+every step against the domain's prediction; if the scene diverges (a noisy placement
+missed its target), the rest is planned again from the atoms the scene now shows, at most
+``max_replans`` times.
 """
 
 from __future__ import annotations
@@ -20,8 +21,10 @@ from sim import symbolic
 from sim.dataset import Demonstration
 from sim.env import TabletopEnv
 
-DEFAULT_SEARCH = "gbfs"
-DEFAULT_HEURISTIC = "hff"
+# Optimal plans, as an expert demonstrates: A* with LM-cut takes ~0.13 s on an NTP task,
+# greedy search with h_FF ~0.04 s but adds ~4.5 needless actions per task (benchmarks/sim.py).
+DEFAULT_SEARCH = "astar"
+DEFAULT_HEURISTIC = "lmcut"
 
 
 class DemoError(ProbplanError):

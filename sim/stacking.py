@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from sim.env import TABLE_TOP, TabletopEnv
-from sim.geometry import rotation_matrices, stacking_atoms
+from sim.geometry import stacking_atoms
 from sim.shapes import Box, Rgba
 from sim.tasks import StackingTask, block_names, check_stacking_task, generate_stacking_task
 from sim.world import Camera
@@ -137,7 +137,10 @@ class BlockStackingEnv(TabletopEnv):
             raise AssertionError(f"blocksworld action without a skill: {action}")
 
     def _stack_on(self, lower: str) -> None:
-        """Put the held cube on ``lower``, aligned with it."""
+        """Put the held cube one cube size above ``lower``'s centre, turned as ``lower`` is.
+
+        Straight up in the world frame, not along ``lower``'s own z axis: a cube that fell
+        over has its z axis pointing sideways, but its upper face is still one size up.
+        """
         position, orientation = self.world.pose(self.bodies[lower])
-        up = rotation_matrices(orientation[None, :])[0][:, 2]
-        self._release_at(position + self.cube_size * up, orientation)
+        self._release_at(position + (0.0, 0.0, self.cube_size), orientation)

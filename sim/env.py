@@ -77,6 +77,7 @@ class TabletopEnv(ABC):
     carry_height: ClassVar[float] = 0.30  # above the table: higher than any tower
     release_gap: ClassVar[float] = 0.0005  # a placed body is let go this far above its support
     hover: ClassVar[float] = 0.08  # where the gripper waits above what it released
+    home: ClassVar[tuple[float, float]] = (0.3, -0.25)  # where the gripper waits after a reset
 
     def __init__(
         self,
@@ -141,7 +142,7 @@ class TabletopEnv(ABC):
         self.bodies = {}
         self.held = None
         self._build(self.task, **options)
-        self.world.move_gripper(self._home())
+        self.world.move_gripper((*self.home, TABLE_TOP + self.carry_height))
         self.world.settle(self._movable_bodies())
         return self.state()
 
@@ -190,9 +191,6 @@ class TabletopEnv(ABC):
         self.close()
 
     # --- skills' building blocks --------------------------------------------------------
-
-    def _home(self) -> tuple[float, float, float]:
-        return (0.38, -0.32, TABLE_TOP + self.carry_height)
 
     def _movable_bodies(self) -> tuple[int, ...]:
         return tuple(self.bodies[o] for o in self.movable if o != self.held)

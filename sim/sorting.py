@@ -52,7 +52,8 @@ TABLE_JITTER = 0.02
 
 class ObjectSortingEnv(TabletopEnv):
     domain_name = "sorting"
-    camera = Camera(eye=(0.0, -0.72, 1.38), target=(0.0, 0.0, 0.69), fov=44.0)
+    camera = Camera(eye=(0.0, -0.8, 1.4), target=(0.0, -0.02, 0.68), fov=48.0)
+    home = (0.42, 0.0)
     carry_height = 0.2  # over the rims, in the picture
 
     def __init__(self, items: int = 8, **options: Any):

@@ -1,0 +1,102 @@
+"""Discrete search on a compiled Task: ``plan(task, search, heuristic, limits)``.
+
+Searches: ``bfs`` (fewest actions), ``ucs`` (cheapest), ``gbfs`` (greedy best-first),
+``astar``, ``wastar`` (weighted A*).  Heuristics: ``blind``, ``goalcount``, ``hmax``,
+``hadd``, ``hff`` (with preferred operators for greedy search), ``lmcut``.  Every
+combination handles negative preconditions, conditional effects, axioms and action costs;
+``bfs`` and ``ucs`` take no heuristic.  See docs/search.md for what each minimises and why
+the defaults are what they are.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from probplan.errors import InputError, UnsupportedFeature
+from probplan.outcome import Limits, SearchResult, Status
+from probplan.search.best_first import best_first_search, ordering
+from probplan.search.bfs import breadth_first_search
+from probplan.search.heuristics import HEURISTICS, make_heuristic
+from probplan.search.monitor import Monitor, OutOfTime
+from probplan.search.successors import SuccessorGenerator
+from probplan.task import Task
+
+__all__ = [
+    "plan",
+    "SEARCHES",
+    "HEURISTICS",
+    "DEFAULT_SEARCH",
+    "DEFAULT_HEURISTIC",
+    "DEFAULT_WEIGHT",
+    "default_heuristic",
+]
+
+SEARCHES = ("bfs", "ucs", "gbfs", "astar", "wastar")
+DEFAULT_SEARCH = "gbfs"
+DEFAULT_HEURISTIC = "hff"
+DEFAULT_WEIGHT = 2.0
+_BLIND_SEARCHES = ("bfs", "ucs")
+_CHEAP_HEURISTICS = ("blind", "goalcount")  # limits are checked every 64 expansions, not each
+_HEURISTIC_OF = {"gbfs": "hff", "wastar": "hff", "astar": "lmcut"}
+_RESERVE_BYTES = 16 << 20  # freed on MemoryError, so that reporting it has room
+
+
+def default_heuristic(search: str) -> str | None:
+    """The heuristic a search uses when none is named (None for bfs and ucs)."""
+    return _HEURISTIC_OF.get(search)
+
+
+def plan(
+    task: Task,
+    search: str = DEFAULT_SEARCH,
+    heuristic: str | None = None,
+    limits: Limits | None = None,
+    *,
+    weight: float = DEFAULT_WEIGHT,
+    preferred: bool | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> SearchResult:
+    """Search ``task``; the plan in the result is a tuple of indices into ``task.actions``.
+
+    ``heuristic`` None takes the search's default; ``preferred`` None uses preferred
+    operators whenever greedy search runs with a heuristic that has them.  ``progress``
+    receives a line on every new best h (or f bound) and every few seconds.
+    """
+    if search not in SEARCHES:
+        raise InputError(f"unknown search {search!r}; expected one of {', '.join(SEARCHES)}")
+    if heuristic is None:
+        heuristic = default_heuristic(search)
+    elif search in _BLIND_SEARCHES:
+        raise UnsupportedFeature(
+            f"search {search} takes no heuristic (got {heuristic}); use gbfs, astar or wastar"
+        )
+    if heuristic is not None and heuristic not in HEURISTICS:
+        raise InputError(
+            f"unknown heuristic {heuristic!r}; expected one of {', '.join(HEURISTICS)}"
+        )
+    if preferred and heuristic != "hff":
+        raise UnsupportedFeature(f"preferred operators need hff, not {heuristic}")
+    if search == "wastar" and not weight >= 1:
+        raise InputError(f"the weight of weighted A* must be at least 1, got {weight}")
+    monitor = Monitor(limits or Limits(), progress)
+    reserve = bytearray(_RESERVE_BYTES)
+    try:
+        model = SuccessorGenerator(task)
+        if search == "bfs":
+            return breadth_first_search(model, monitor)
+        evaluator = make_heuristic(heuristic, task, monitor) if heuristic else None
+        return best_first_search(
+            model,
+            evaluator,
+            ordering(search, weight),
+            monitor,
+            use_preferred=heuristic == "hff" and search == "gbfs" if preferred is None else preferred,
+            check_every=64 if heuristic in (None, *_CHEAP_HEURISTICS) else 1,
+        )
+    except OutOfTime:
+        status = Status.TIMEOUT
+    except MemoryError:
+        status = Status.OUT_OF_MEMORY
+    # outside the except clauses: the traceback, and with it the search's dicts, is gone
+    del reserve
+    return monitor.result(status)

@@ -1,0 +1,145 @@
+"""The landmark-cut heuristic (Helmert and Domshlak, ICAPS 2009): admissible, for A*.
+
+Each round computes hmax under the current operator costs, links every operator to its
+hmax-critical precondition (the one whose settling fired it), and cuts the resulting
+justification graph between the state and the goal: the operators leaving the part reachable
+from the state without entering the goal zone (facts from which zero-cost operators lead to
+the goal) form a disjunctive action landmark.  Its cheapest member's cost is added to h and
+taken off every member, until the goal costs nothing.
+
+Conditional effects and axioms: the relaxed task (relaxed_task.py) splits an action into
+one operator per effect, and the cost a cut takes away is taken from the *action*, shared
+by all its operators.  That is a cost partitioning over actions, so the sum stays a lower
+bound on every plan's cost: a plan hits each landmark with some action, and pays that
+action at least the landmarks' shares.  (Giving each operator its own copy of the cost
+would count an action once per effect it is needed for, which overestimates.)  Axioms are
+operators of cost 0 and never enter a cut.
+
+The returned value is the larger of this sum and the first round's hmax.  With shared costs
+one reduction can lower several operators on the same critical path, so the sum alone may
+drop below hmax on tasks with conditional effects; both are admissible, and so is their max.
+"""
+
+from __future__ import annotations
+
+from heapq import heappop, heappush
+
+from probplan.search.heuristics.relaxed_task import BitPositions, RelaxedTask
+from probplan.search.monitor import Monitor
+from probplan.task import Task
+
+INFINITY = float("inf")
+
+
+class LMCut:
+    name = "lmcut"
+    admissible = True
+
+    def __init__(self, task: Task, monitor: Monitor | None = None) -> None:
+        relaxed = RelaxedTask.of(task)
+        self.monitor = monitor
+        self.positions = BitPositions(relaxed.num_facts)
+        self.mask_of = relaxed.facts_mask
+        # Two artificial facts: ``start`` holds in every state and is the precondition of the
+        # operators without one; ``goal`` is the effect of one more operator, which needs
+        # the goal facts and costs nothing.
+        start = relaxed.num_facts
+        goal = start + 1
+        self.start, self.goal = start, goal
+        self.pre = [pre or (start,) for pre in relaxed.pre] + [relaxed.goal or (start,)]
+        self.add = [*relaxed.add, (goal,)]
+        self.action = [*relaxed.action, -1]
+        self.action_costs = [action.cost for action in task.actions]
+        num_facts = goal + 1
+        self.preconditions_of: list[list[int]] = [[] for _ in range(num_facts)]
+        self.achievers: list[list[int]] = [[] for _ in range(num_facts)]
+        for op, facts in enumerate(self.pre):
+            for fact in facts:
+                self.preconditions_of[fact].append(op)
+            for fact in self.add[op]:
+                self.achievers[fact].append(op)
+        self._unreached = [INFINITY] * num_facts
+        self._pre_counts = [len(pre) for pre in self.pre]
+        self._no_operator = [-1] * len(self.pre)
+        self._false = [False] * num_facts
+
+    def __call__(self, state: int) -> int | None:
+        facts = self.positions(self.mask_of(state))
+        facts.append(self.start)
+        remaining = self.action_costs[:]
+        action = self.action
+        total = 0
+        first_hmax = None
+        while True:
+            op_cost = [remaining[a] if a >= 0 else 0 for a in action]
+            hmax, critical = self._hmax(facts, op_cost)
+            goal_cost = hmax[self.goal]
+            if first_hmax is None:
+                if goal_cost == INFINITY:
+                    return None
+                first_hmax = goal_cost
+            if goal_cost == 0:
+                return max(total, first_hmax)
+            cut = self._cut(facts, op_cost, critical)
+            share = min(op_cost[op] for op in cut)
+            total += share
+            for a in {action[op] for op in cut}:
+                remaining[a] -= share
+            if self.monitor is not None:
+                self.monitor.check_deadline()
+
+    def _hmax(self, facts: list[int], op_cost: list[int]) -> tuple[list, list[int]]:
+        """hmax of every fact, and per operator the precondition that fired it (-1: never)."""
+        cost = self._unreached[:]
+        critical = self._no_operator[:]
+        unsatisfied = self._pre_counts[:]
+        add, preconditions_of = self.add, self.preconditions_of
+        heap = [(0, fact) for fact in facts]
+        for fact in facts:
+            cost[fact] = 0
+        while heap:
+            c, fact = heappop(heap)
+            if c > cost[fact]:
+                continue
+            for op in preconditions_of[fact]:
+                unsatisfied[op] -= 1
+                if not unsatisfied[op]:
+                    critical[op] = fact
+                    reached = op_cost[op] + c
+                    for effect in add[op]:
+                        if reached < cost[effect]:
+                            cost[effect] = reached
+                            heappush(heap, (reached, effect))
+        return cost, critical
+
+    def _cut(self, facts: list[int], op_cost: list[int], critical: list[int]) -> list[int]:
+        # the goal zone: facts from which zero-cost justification edges lead to the goal
+        in_zone = self._false[:]
+        in_zone[self.goal] = True
+        stack = [self.goal]
+        while stack:
+            fact = stack.pop()
+            for op in self.achievers[fact]:
+                supporter = critical[op]
+                if supporter >= 0 and not op_cost[op] and not in_zone[supporter]:
+                    in_zone[supporter] = True
+                    stack.append(supporter)
+        # the facts reachable from the state by justification edges outside the zone
+        seen = self._false[:]
+        for fact in facts:
+            seen[fact] = True
+        queue = list(facts)
+        cut = []
+        for fact in queue:  # the list grows while it is walked: a FIFO without pops
+            for op in self.preconditions_of[fact]:
+                if critical[op] != fact:
+                    continue
+                effects = self.add[op]
+                if any(in_zone[effect] for effect in effects):
+                    cut.append(op)
+                    continue
+                for effect in effects:
+                    if not seen[effect]:
+                        seen[effect] = True
+                        queue.append(effect)
+        return cut

@@ -1,0 +1,78 @@
+"""What a running search reports and when it must stop: progress lines, limits, counters.
+
+The searches keep their counters in locals (attribute updates in the inner loop cost
+measurable time) and hand them over every few hundred expansions; :meth:`Monitor.check`
+then tests the limits and prints a progress line every ``interval`` seconds.  New best
+heuristic values are reported as they happen.  The last counters handed over are what a
+run that ends by an exception (out of memory, out of time inside a heuristic) reports.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from probplan.outcome import Limits, SearchResult, Status
+
+
+class OutOfTime(Exception):
+    """The deadline passed; raised where polling is cheaper than threading a status out."""
+
+
+class Monitor:
+    def __init__(
+        self,
+        limits: Limits,
+        progress: Callable[[str], None] | None,
+        interval: float = 5.0,
+    ) -> None:
+        self.limits = limits
+        self.progress = progress
+        self.interval = interval
+        self.start = time.monotonic()
+        self._next_report = self.start + interval
+        self.expanded = 0
+        self.generated = 0
+        self.evaluated = 0
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.start
+
+    def check(self, expanded: int, generated: int, evaluated: int = 0) -> Status | None:
+        """Record the counters; the status to stop with when a limit is reached, else None."""
+        self.expanded, self.generated, self.evaluated = expanded, generated, evaluated
+        now = time.monotonic()
+        if self.progress is not None and now >= self._next_report:
+            self._next_report = now + self.interval
+            self.report("")
+        limits = self.limits
+        if limits.deadline is not None and now >= limits.deadline:
+            return Status.TIMEOUT
+        if limits.max_expansions is not None and expanded >= limits.max_expansions:
+            return Status.UNSOLVED
+        return None
+
+    def check_deadline(self) -> None:
+        """For heuristics whose single evaluation can take long: raise when time is up."""
+        deadline = self.limits.deadline
+        if deadline is not None and time.monotonic() >= deadline:
+            raise OutOfTime
+
+    def report(self, event: str) -> None:
+        if self.progress is None:
+            return
+        line = (
+            f"[{self.elapsed():8.2f}s] expanded {self.expanded}, generated {self.generated}"
+            + (f", evaluated {self.evaluated}" if self.evaluated else "")
+        )
+        self.progress(f"{line}{'; ' + event if event else ''}")
+
+    def result(
+        self,
+        status: Status,
+        plan: tuple[int, ...] | None = None,
+        cost: int | None = None,
+        **statistics: object,
+    ) -> SearchResult:
+        statistics.setdefault("evaluated", self.evaluated)
+        return SearchResult(status, plan, cost, self.expanded, self.generated, statistics)

@@ -1,0 +1,82 @@
+"""Open lists for best-first search: FIFO buckets of equal keys, and FD-style alternation.
+
+Keys are few and repeat (heuristic values, f-values), so items sit in one deque per key and
+only the distinct keys go through a heap; an item costs a deque append and pop, not a heap
+operation on a tuple.  Ties go first-in first-out, which with successors generated in a
+fixed order makes every run expand the same states in the same order.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections import deque
+from typing import Generic, Hashable, TypeVar
+
+Item = TypeVar("Item")
+
+
+class BucketQueue(Generic[Item]):
+    __slots__ = ("_buckets", "_keys", "_size")
+
+    def __init__(self) -> None:
+        self._buckets: dict[Hashable, deque[Item]] = {}
+        self._keys: list = []
+        self._size = 0
+
+    def __len__(self) -> int:
+        return self._size
+
+    def push(self, key, item: Item) -> None:
+        bucket = self._buckets.get(key)
+        if bucket is None:
+            self._buckets[key] = bucket = deque()
+            heapq.heappush(self._keys, key)
+        bucket.append(item)
+        self._size += 1
+
+    def pop(self) -> Item:
+        """The oldest item of the smallest key; the queue must not be empty."""
+        key = self._keys[0]
+        bucket = self._buckets[key]
+        item = bucket.popleft()
+        if not bucket:
+            del self._buckets[key]
+            heapq.heappop(self._keys)
+        self._size -= 1
+        return item
+
+
+class AlternationQueue(Generic[Item]):
+    """A regular and a preferred-successor queue, popped in turn, as Fast Downward alternates.
+
+    Each queue counts how often it was chosen; the non-empty queue with the lower count goes
+    next (the regular one on ties).  :meth:`boost` lowers the preferred queue's count by
+    ``boost_amount`` when the search makes progress, so it is then favoured for a while.
+    """
+
+    __slots__ = ("regular", "preferred", "_counts", "boost_amount")
+
+    def __init__(self, boost_amount: int = 1000) -> None:
+        self.regular: BucketQueue[Item] = BucketQueue()
+        self.preferred: BucketQueue[Item] = BucketQueue()
+        self._counts = [0, 0]
+        self.boost_amount = boost_amount
+
+    def __len__(self) -> int:
+        return len(self.regular) + len(self.preferred)
+
+    def push(self, key, item: Item, preferred: bool) -> None:
+        self.regular.push(key, item)
+        if preferred:
+            self.preferred.push(key, item)
+
+    def pop(self) -> Item:
+        counts = self._counts
+        if not self.preferred or (self.regular and counts[0] <= counts[1]):
+            counts[0] += 1
+            return self.regular.pop()
+        counts[1] += 1
+        return self.preferred.pop()
+
+    def boost(self) -> None:
+        self._counts[1] -= self.boost_amount

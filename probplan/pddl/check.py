@@ -57,6 +57,7 @@ __all__ = [
     "check_domain",
     "check_problem",
     "requirement_warnings",
+    "required_flags",
     "RequirementWarning",
     "KNOWN_REQUIREMENTS",
 ]
@@ -678,6 +679,15 @@ def requirement_warnings(
                 RequirementWarning(f"uses {feature} without declaring {flag}", location)
             )
     return tuple(warnings)
+
+
+def required_flags(domain: Domain, problem: Problem | None = None) -> tuple[str, ...]:
+    """The requirement flags the features used need, in order of first use."""
+    flags: list[str] = []
+    for flag, _, _ in _features(domain, problem):
+        if flag not in flags:
+            flags.append(flag)
+    return tuple(flags)
 
 
 def _flags(

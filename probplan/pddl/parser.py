@@ -418,7 +418,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         return And(_with_atom_runs(self.file, children[1:], None), self._at(children[0]))
 
     def disjunction(self, children: list[Any]) -> Or:
-        return Or(tuple(children[1:]), self._at(children[0]))
+        return Or(_with_atom_runs(self.file, children[1:], None), self._at(children[0]))
 
     def negation(self, children: list[Any]) -> Not:
         return Not(children[1], self._at(children[0]))
@@ -723,6 +723,9 @@ _TERMINAL_WORDS: dict[str, str] = {
     "ACTION_NAME": "an action name",
     "VARIABLE": "a variable (?name)",
     "NUMBER": "a number",
+    "FLAT_ATOM": "an atom",
+    "FLAT_ATOMS": "an atom",
+    "OBJECT_NAMES": "an object name",
     "REQUIREMENT_FLAG": "a requirement flag such as ':strips'",
     "COMPARISON": "'='",
     "OPTIMIZATION": "'minimize'",
@@ -852,6 +855,10 @@ def _describe_expected(terminals: set[str] | frozenset[str]) -> str:
     return ", ".join(words[:-1]) + " or " + words[-1]
 
 
+_RUNS = frozenset({"FLAT_ATOM", "FLAT_ATOMS", "OBJECT_NAMES"})
+_ATOM_OR_WORD = re.compile(r"\([^()]*\)|[^\s;]+")
+
+
 def _end_of(text: str) -> tuple[int, int]:
     line = text.count("\n") + 1
     return line, len(text) - (text.rfind("\n") + 1) + 1
@@ -893,6 +900,8 @@ def _syntax_error(error: UnexpectedInput, text: str, file: str, start: str) -> I
         line, column = token.line, token.column
         expected = error.expected
         original = text[token.start_pos : token.end_pos] if token.start_pos is not None else token
+        if token.type in _RUNS:  # show the first atom or name of a run, not the whole run
+            original = original[: _ATOM_OR_WORD.match(original).end()]  # type: ignore[union-attr]
         found = f"'{original}'"
         hint = _hint(error, token, expected, start)
     else:

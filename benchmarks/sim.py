@@ -13,18 +13,23 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from collections import Counter
 from pathlib import Path
 
-import numpy as np
+# Run as a script, this file's folder comes first on sys.path and "import sim" would find
+# this very file instead of the package.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from probplan.ground import ground
-from sim import symbolic
-from sim.demo import record
-from sim.sorting import ObjectSortingEnv
-from sim.stacking import BlockStackingEnv
-from sim.tasks import NTP_SHAPES, load_ntp_tasks, shape_distribution
+import numpy as np  # noqa: E402
+
+from probplan.ground import ground  # noqa: E402
+from sim import symbolic  # noqa: E402
+from sim.demo import record  # noqa: E402
+from sim.sorting import ObjectSortingEnv  # noqa: E402
+from sim.stacking import BlockStackingEnv  # noqa: E402
+from sim.tasks import NTP_SHAPES, load_ntp_tasks, shape_distribution  # noqa: E402
 
 NTP_FILE = Path("/work/shared/ntp/stack_2000.json")
 DOMAINS = {

@@ -1,9 +1,10 @@
-"""``probplan demo stacking|sorting --seed S --out DIR [--images]``: record one demonstration.
+"""``probplan demo stacking|sorting --seed S --out DIR [--images]``: record demonstrations.
 
-Writes ``DIR/demo.npz`` (the dataset format of docs/sim.md, one demonstration),
-``DIR/plan.txt`` (the executed actions, in the plan format of ``probplan solve``), and with
-``--images`` the frames ``DIR/frames/step_000.png`` ... and ``DIR/demo.gif``.  A summary
-goes to stdout.
+Writes ``DIR/demo.npz`` (the dataset format of docs/sim.md), ``DIR/plan.txt`` (the executed
+actions, in the plan format of ``probplan solve``), and with ``--images`` the frames
+``DIR/frames/step_000.png`` ... and ``DIR/demo.gif``.  With ``--count N`` the dataset holds
+N demonstrations (seeds S .. S+N-1, or N consecutive NTP tasks) and each one's plan and
+pictures go to ``DIR/demo_000/`` ...  A line per demonstration goes to stdout.
 """
 
 from __future__ import annotations
@@ -22,6 +23,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="the task (unless --ntp) and the scene")
     parser.add_argument("--out", required=True, help="directory to write the demonstration to")
     parser.add_argument("--images", action="store_true", help="render a PNG per state and a GIF")
+    parser.add_argument(
+        "--count", type=int, default=1, help="demonstrations, seeds SEED, SEED+1, ... (default 1)"
+    )
     parser.add_argument(
         "--size", default="320x240", help="image size WIDTHxHEIGHT (default 320x240)"
     )
@@ -49,7 +53,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from sim.dataset import Dataset
     from sim.demo import record
-    from sim.render import save_frames, save_gif
 
     size = _image_size(args.size)
     out = Path(args.out)
@@ -57,42 +60,53 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--out {out}: exists and is not a directory")
     if args.noise < 0:
         raise InputError(f"--noise must not be negative, got {args.noise}")
-    env, task, options = _scene(args, size)
-    start = time.perf_counter()
+    if args.count < 1:
+        raise InputError(f"--count must be at least 1, got {args.count}")
+    env, tasks, options = _scene(args, size)
+    demos = []
     with env:
-        demo = record(
-            env,
-            task,
-            seed=args.seed,
-            images=args.images,
-            search=args.search,
-            heuristic=args.heuristic,
-            **options,
-        )
-        vocabulary = env.schemas.vocabulary()
-        labels = env.layout.labels()
-    elapsed = time.perf_counter() - start
+        for k in range(args.count):
+            start = time.perf_counter()
+            demo = record(
+                env,
+                None if tasks is None else tasks[k % len(tasks)],
+                seed=args.seed + k,
+                images=args.images,
+                search=args.search,
+                heuristic=args.heuristic,
+                **options,
+            )
+            elapsed = time.perf_counter() - start
+            demos.append(demo)
+            goal = "goal reached" if demo.reached_goal else "GOAL NOT REACHED"
+            print(
+                f"{args.domain} task {demo.task['name']} (seed {demo.seed}): "
+                f"{len(demo.actions)} actions, {goal}, {demo.replans} replans, {elapsed:.2f} s"
+            )
+        dataset = Dataset.of(env, demos)
     out.mkdir(parents=True, exist_ok=True)
-    written = [Dataset(demo.domain, labels, vocabulary, (demo,)).save(out / "demo.npz")]
-    plan_file = out / "plan.txt"
+    print(f"  wrote {dataset.save(out / 'demo.npz')}")
+    for k, demo in enumerate(demos):
+        for path in _write_demo_files(demo, out if args.count == 1 else out / f"demo_{k:03d}"):
+            print(f"  wrote {path}")
+    return 0 if all(d.reached_goal for d in demos) else 12
+
+
+def _write_demo_files(demo, directory: Path) -> list[str]:
+    """plan.txt, and with images frames/step_*.png and demo.gif, in ``directory``."""
+    from sim.render import save_frames, save_gif
+
+    directory.mkdir(parents=True, exist_ok=True)
+    plan_file = directory / "plan.txt"
     plan_file.write_text(
         "".join(a + "\n" for a in demo.actions) + f"; cost = {len(demo.actions)} (unit cost)\n"
     )
-    written.append(plan_file)
+    written = [str(plan_file)]
     if demo.images is not None:
-        frames = save_frames(list(demo.images), out / "frames")
-        written += [
-            out / "frames" / f"step_*.png ({len(frames)} frames)",
-            save_gif(list(demo.images), out / "demo.gif"),
-        ]
-    goal = "goal reached" if demo.reached_goal else "GOAL NOT REACHED"
-    print(
-        f"{args.domain} task {demo.task['name']} (seed {args.seed}): {len(demo.actions)} actions, "
-        f"{goal}, {demo.replans} replans, {elapsed:.2f} s"
-    )
-    for path in written:
-        print(f"  wrote {path}")
-    return 0 if demo.reached_goal else 12
+        frames = save_frames(list(demo.images), directory / "frames")
+        written.append(f"{directory / 'frames' / 'step_*.png'} ({len(frames)} frames)")
+        written.append(str(save_gif(list(demo.images), directory / "demo.gif")))
+    return written
 
 
 def _image_size(text: str) -> tuple[int, int]:
@@ -106,7 +120,8 @@ def _image_size(text: str) -> tuple[int, int]:
 
 
 def _scene(args: argparse.Namespace, size: tuple[int, int]):
-    """The environment, the task (None: drawn from the seed) and the reset options."""
+    """The environment, the tasks to cycle through (None: each drawn from its seed), the
+    reset options."""
     if args.domain == "sorting":
         if args.ntp is not None or args.task is not None or args.towers:
             raise InputError("--ntp, --task and --towers are options of stacking, not sorting")
@@ -124,7 +139,7 @@ def _scene(args: argparse.Namespace, size: tuple[int, int]):
         raise InputError("--preplaced is an option of sorting, not stacking")
     if args.blocks < 1:
         raise InputError(f"--blocks must be at least 1, got {args.blocks}")
-    task = None
+    tasks = None
     if args.ntp is not None:
         from sim.tasks import load_ntp_tasks
 
@@ -134,10 +149,10 @@ def _scene(args: argparse.Namespace, size: tuple[int, int]):
         index = args.seed % len(tasks) if args.task is None else args.task
         if not 0 <= index < len(tasks):
             raise InputError(f"--task must be between 0 and {len(tasks) - 1}, got {index}")
-        task = tasks[index]
+        tasks = tasks[index:] + tasks[:index]
     elif args.task is not None:
         raise InputError("--task picks a task of an --ntp file; give the file too")
     from sim.stacking import BlockStackingEnv
 
     env = BlockStackingEnv(args.blocks, placement_noise=args.noise, image_size=size)
-    return env, task, {"towers": args.towers}
+    return env, tasks, {"towers": args.towers}

@@ -17,9 +17,12 @@ import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from sim.env import TabletopEnv
 
 FORMAT = "probplan-sim-demos/1"
 
@@ -48,6 +51,11 @@ class Dataset:
     labels: tuple[str, ...]  # a name per state entry (StateLayout.labels())
     vocabulary: tuple[str, ...]  # the atoms, a column of ``truth`` each
     demos: tuple[Demonstration, ...]
+
+    @classmethod
+    def of(cls, env: TabletopEnv, demos: Sequence[Demonstration]) -> Dataset:
+        """Demonstrations recorded in ``env``, with its state labels and atom vocabulary."""
+        return cls(env.domain_name, env.layout.labels(), env.schemas.vocabulary(), tuple(demos))
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)

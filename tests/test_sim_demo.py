@@ -164,6 +164,7 @@ def test_demo_command_takes_an_ntp_task(tmp_path, capsys):
         (["stacking", "--preplaced", "2"], "option of sorting"),
         (["stacking", "--blocks", "0"], "--blocks must be at least 1"),
         (["stacking", "--noise", "-1"], "--noise must not be negative"),
+        (["sorting", "--count", "0"], "--count must be at least 1"),
     ],
 )
 def test_demo_command_input_errors(args, message, tmp_path, capsys):
@@ -193,3 +194,17 @@ def test_ntp_task_with_more_cubes_than_the_scene_is_an_input_error(tmp_path, cap
 def test_unknown_domain_is_an_input_error(tmp_path, capsys):
     code, _, _ = run_cli(["juggling", "--out", str(tmp_path)], capsys)
     assert code == 31
+
+
+def test_demo_command_records_a_dataset_of_consecutive_ntp_tasks(tmp_path, capsys):
+    args = ["stacking", "--ntp", str(SAMPLE), "--task", "15", "--count", "3", "--images"]
+    code, out, _ = run_cli([*args, "--size", "32x24", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    dataset = Dataset.load(tmp_path / "demo.npz")
+    assert [d.task["name"] for d in dataset.demos] == ["stack_526", "stack_562", "stack_0"]
+    assert [d.seed for d in dataset.demos] == [0, 1, 2]
+    for k, demo in enumerate(dataset.demos):
+        folder = tmp_path / f"demo_{k:03d}"
+        assert len(list((folder / "frames").glob("*.png"))) == len(demo.actions) + 1
+        assert (folder / "demo.gif").exists() and (folder / "plan.txt").exists()
+    assert out.count("goal reached") == 3

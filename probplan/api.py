@@ -13,8 +13,8 @@ file, line and column for bad input; nothing here prints or exits.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from probplan.commands.report import StageTimes
 from probplan.ground import GroundingStatistics

@@ -8,12 +8,14 @@ The stages, in order:
    every possibly-true fact; nothing unreachable is ever instantiated;
 3. instantiation (probplan/instantiate.py) — conditions evaluated with static facts
    decided, quantifiers expanded, disjunctions split;
-4. :func:`_drop_constants` — atoms certainly true initially and never deleted are removed
+4. mutex pruning (probplan/invariants.py) — actions whose precondition needs two atoms of
+   one instance of a lifted invariant can never apply and are dropped;
+5. :func:`_drop_constants` — atoms certainly true initially and never deleted are removed
    from every condition (a fluent predicate's atoms can be constant too);
-5. :func:`_relevant` — backward relevance from the goal: actions that change no relevant
+6. :func:`_relevant` — backward relevance from the goal: actions that change no relevant
    atom, and atoms no relevant condition reads, are dropped (what Fast Downward's translator
    reports as "necessary operators");
-6. :func:`_number` — the atoms that remain are numbered (basic atoms sorted by name, then
+7. :func:`_number` — the atoms that remain are numbered (basic atoms sorted by name, then
    derived atoms by layer and name) and the Task is built.
 
 Initial facts whose truth is uncertain (``uncertain``: the belief planner's 0 < p < 1
@@ -24,8 +26,8 @@ atoms of the task even when no action changes them.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Callable, Iterable
 
 from probplan import normalize as nz
 from probplan.instantiate import (
@@ -38,6 +40,7 @@ from probplan.instantiate import (
     Instantiator,
     simplified_action,
 )
+from probplan.invariants import find_invariants, has_mutex, mutex_keys
 from probplan.pddl import syntax as ast
 from probplan.reachability import CompiledRule, Exploration
 from probplan.task import Action, Axiom, ConditionalEffect, Task
@@ -53,6 +56,7 @@ class GroundingStatistics:
     action_instances: int = 0
     actions_before_relevance: int = 0
     auxiliary_atoms: int = 0
+    invariants: int = 0
     seconds: dict[str, float] = field(default_factory=dict)
 
 
@@ -93,9 +97,17 @@ def ground(
     goal = instantiator.goal()
     if goal is None:
         goal = ((atoms.new(UNREACHABLE_GOAL),), ())
-    stats.actions_before_relevance = len(actions)
+    axioms, goal = _inline_goal_axiom(axioms, goal, atoms)
     stats.auxiliary_atoms = instantiator.num_auxiliary
     clock.lap("instantiate")
+
+    invariants = find_invariants(normal, init)
+    if invariants:
+        keys = mutex_keys(invariants)
+        actions = [a for a in actions if not has_mutex((atoms.keys[k] for k in a.pre_pos), keys)]
+    stats.invariants = len(invariants)
+    stats.actions_before_relevance = len(actions)
+    clock.lap("invariants")
 
     certain_init = [
         atoms.ids[p][a] for p, a in init if (p, a) not in uncertain_keys and a in atoms.ids.get(p, ())
@@ -205,6 +217,23 @@ def _explore(
             add(pred, fact)
     exploration.run()
     return exploration, instances
+
+
+def _inline_goal_axiom(
+    axioms: list[GroundAxiom], goal: Clause, atoms: AtomTable
+) -> tuple[list[GroundAxiom], Clause]:
+    """A complex goal that grounded to a single conjunction needs no axiom: use the body.
+
+    ``(forall (?p - passenger) (served ?p))`` is the usual case: planners and heuristics
+    see the goal atoms themselves instead of one derived atom.
+    """
+    goal_atom = atoms.ids.get(nz.GOAL_PREDICATE, {}).get(())
+    if goal_atom is None or goal != ((goal_atom,), ()):
+        return axioms, goal
+    rules = [ax for ax in axioms if ax.head == goal_atom]
+    if len(rules) != 1:
+        return axioms, goal
+    return [ax for ax in axioms if ax.head != goal_atom], (rules[0].body_pos, rules[0].body_neg)
 
 
 # --- constants ------------------------------------------------------------------------------------

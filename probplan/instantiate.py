@@ -18,8 +18,8 @@ is made later, once pruning has decided which atoms remain.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Callable, Iterable
 
 from probplan import normalize as nz
 from probplan.errors import InputError
@@ -234,7 +234,9 @@ class Instantiator:
                     if not clauses:
                         continue
                 add, delete = compiled_eff(binding)
-                conditional = self._conditional(schema, binding, instances.effects[k]) if has_conditional else ()
+                conditional = (
+                    self._conditional(schema, binding, instances.effects[k]) if has_conditional else ()
+                )
                 external = binding[: schema.num_external]
                 name = prefix + " ".join(external) + ")" if external else f"({schema.name})"
                 cost = self._cost(schema.cost, schema.variables, binding)

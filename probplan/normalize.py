@@ -29,8 +29,9 @@ simplification, see probplan/ground.py).
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable, Union
+from typing import Union
 
 from probplan.errors import InputError, UnsupportedFeature
 from probplan.pddl import syntax as ast
@@ -66,7 +67,7 @@ class Quantified:
     body: Formula
 
 
-Formula = Union[Literal, Conj, Disj, Quantified]
+Formula = Union[Literal, Conj, Disj, Quantified]  # noqa: UP007 (a runtime alias)
 TRUE = Conj(())
 FALSE = Disj(())
 

@@ -17,8 +17,8 @@ exploration order — and with it the numbering of the task — is the same on e
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from probplan.normalize import Literal
 from probplan.pddl.syntax import EQUALITY

@@ -11,8 +11,9 @@ for checking plans, not for search.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Protocol, Sequence
+from typing import Protocol
 
 from probplan.pddl import syntax as ast
 
@@ -35,8 +36,12 @@ class Validation:
     failed_step: int | None = None  # 1-based
 
 
-class _World:
-    """Objects, types and the evaluation of conditions in a state."""
+class LiftedWorld:
+    """The domain's semantics on explicit states: sets of basic ground atoms.
+
+    Also the oracle of the grounder's property tests, which compare it with the
+    compiled task on random problems.
+    """
 
     def __init__(self, domain: ast.Domain, problem: ast.Problem) -> None:
         self.domain = domain
@@ -163,6 +168,35 @@ class _World:
         return 0
 
 
+    # --- whole steps --------------------------------------------------------------------
+
+    def initial(self, problem: ast.Problem) -> set[GroundAtom]:
+        """The basic atoms of the initial state."""
+        return {(a.predicate, tuple(t.name for t in a.args)) for a in problem.init}
+
+    def action_instances(self) -> list[tuple[str, tuple[str, ...]]]:
+        """Every well-typed (action name, arguments) pair."""
+        return [
+            (action.name, tuple(env[p.name] for p in action.params))
+            for action in self.actions.values()
+            for env in self.bindings(action.params, {})
+        ]
+
+    def step(
+        self, name: str, args: tuple[str, ...], basic: set[GroundAtom]
+    ) -> tuple[set[GroundAtom], int] | None:
+        """The basic atoms after the action and its cost increase, None if inapplicable."""
+        action = self.actions[name]
+        env = dict(zip((p.name for p in action.params), args))
+        state = self.with_derived(basic)
+        if not self.holds(action.precondition, env, state):
+            return None
+        adds: set[GroundAtom] = set()
+        dels: set[GroundAtom] = set()
+        increase = self.effects(action.effect, env, state, adds, dels)
+        return (basic - dels) | adds, increase
+
+
 class _Invalid(Exception):
     pass
 
@@ -171,47 +205,41 @@ def validate(
     domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep]
 ) -> Validation:
     """Execute ``plan`` from the initial state and check every precondition and the goal."""
-    world = _World(domain, problem)
-    basic = {(a.predicate, tuple(t.name for t in a.args)) for a in problem.init}
-    state = world.with_derived(basic)
+    world = LiftedWorld(domain, problem)
+    basic = world.initial(problem)
     uses_metric = problem.metric is not None
     cost = 0
     steps = list(plan)
     for number, step in enumerate(steps, start=1):
         where = f"step {number}, {_show_step(step)}"
+
+        def invalid(reason: str) -> Validation:
+            return Validation(False, cost, number - 1, f"{where}: {reason}", number)  # noqa: B023
+
         action = world.actions.get(step.name.lower())
         if action is None:
-            return Validation(False, cost, number - 1, f"{where}: no action named '{step.name}'", number)
+            return invalid(f"no action named '{step.name}'")
         if len(step.args) != len(action.params):
-            return Validation(
-                False, cost, number - 1,
-                f"{where}: '{action.name}' takes {len(action.params)} arguments, "
-                f"the plan gives {len(step.args)}",
-                number,
+            return invalid(
+                f"'{action.name}' takes {len(action.params)} arguments, the plan gives {len(step.args)}"
             )
-        env: dict[str, str] = {}
-        for param, arg in zip(action.params, step.args):
-            arg = arg.lower()
+        args = tuple(arg.lower() for arg in step.args)
+        for param, arg in zip(action.params, args):
             if arg not in world.members(param.types):
-                expected = " or ".join(param.types)
-                return Validation(
-                    False, cost, number - 1,
-                    f"{where}: argument {param.name} = '{arg}' is not an object of type {expected}",
-                    number,
+                return invalid(
+                    f"argument {param.name} = '{arg}' is not an object of type {' or '.join(param.types)}"
                 )
-            env[param.name] = arg
-        if not world.holds(action.precondition, env, state):
-            unmet = world.unmet(action.precondition, env, state)
-            return Validation(False, cost, number - 1, f"{where}: precondition {unmet} does not hold", number)
-        adds: set[GroundAtom] = set()
-        dels: set[GroundAtom] = set()
         try:
-            increase = world.effects(action.effect, env, state, adds, dels)
+            outcome = world.step(action.name, args, basic)
         except _Invalid as problem_with_cost:
-            return Validation(False, cost, number - 1, f"{where}: {problem_with_cost}", number)
+            return invalid(str(problem_with_cost))
+        if outcome is None:
+            env = dict(zip((p.name for p in action.params), args))
+            unmet = world.unmet(action.precondition, env, world.with_derived(basic))
+            return invalid(f"precondition {unmet} does not hold")
+        basic, increase = outcome
         cost += increase if uses_metric else 1
-        basic = (basic - dels) | adds
-        state = world.with_derived(basic)
+    state = world.with_derived(basic)
     if not world.holds(problem.goal, {}, state):
         unmet = world.unmet(problem.goal, {}, state)
         return Validation(False, cost, len(steps), f"after the last step: goal {unmet} does not hold")

@@ -18,9 +18,10 @@ index arrays (CSR layout) for the vectorised belief planner.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Iterable, Sequence
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # numpy is imported where the array view is built: start-up time counts
     import numpy as np

@@ -207,7 +207,7 @@ def _lower(text: str) -> str:
 
 
 def _parse(text: str, file: str, start: str) -> Any:
-    with _lock:
+    with _lock, _source_context({file: text}):
         parser, builder = _get_parser()
         builder.file = file
         try:
@@ -281,8 +281,8 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         sections = _collect_sections(self, children[3:], "problem")
         if "domain" not in sections:
             raise InputError(
-                f"problem {name.value!r} has no (:domain NAME) section: "
-                "expected '(:domain NAME)' after the problem name",
+                f"problem {name.value!r} has no (:domain ...) section: "
+                "expected '(:domain <name of the domain>)' after the problem name",
                 self._at(name),
             )
         if "goal" not in sections:
@@ -436,12 +436,9 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         operator, left, right = children
         if operator.value == EQUALITY and isinstance(left, Token) and isinstance(right, Token):
             if left.type != "NUMBER" and right.type != "NUMBER":
-                return Atom(
-                    EQUALITY, (self._make_term(left), self._make_term(right)), self._at(operator)
-                )
+                return Atom(EQUALITY, (self._make_term(left), self._make_term(right)), self._at(operator))
         raise UnsupportedFeature(
-            f"numeric conditions ('({operator.value} ...)' on numbers or functions) "
-            "are not supported",
+            f"numeric conditions ('({operator.value} ...)' on numbers or functions) are not supported",
             self._at(operator),
         )
 
@@ -503,8 +500,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         if value < 0 or value != int(value):
             kind = "negative" if value < 0 else "non-integer"
             raise UnsupportedFeature(
-                f"{kind} action costs ({token.value}) are not supported; "
-                "costs must be non-negative integers",
+                f"{kind} action costs ({token.value}) are not supported; costs must be non-negative integers",
                 self._at(token),
             )
         return int(value)
@@ -539,8 +535,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
                 "timed initial literals ('(at TIME ...)') are not supported", self._at(name)
             )
         raise InputError(
-            f"expected an object name or ')' in the initial atom ({name.value} {time.value} ...), "
-            "found '('",
+            f"expected an object name or ')' in the initial atom ({name.value} {time.value} ...), found '('",
             self._at(name),
         )
 
@@ -550,9 +545,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
     def metric(self, children: list[Any]) -> _Section:
         keyword, direction, expression = children
         total_cost = (
-            isinstance(expression, FunctionTerm)
-            and expression.name == TOTAL_COST
-            and not expression.args
+            isinstance(expression, FunctionTerm) and expression.name == TOTAL_COST and not expression.args
         )
         if direction.value != "minimize" or not total_cost:
             raise UnsupportedFeature(
@@ -595,7 +588,8 @@ def _group_typed(items: list[Any], what: str) -> list[tuple[Any, _TypeSpec | Non
         if type(item) is _TypeSpec:
             if not pending:
                 raise InputError(
-                    f"expected a {what} name before '- {' '.join(item.types)}'",
+                    f"expected {'an' if what[0] in 'aeiou' else 'a'} {what} name before "
+                    f"'- {' '.join(item.types)}'",
                     item.locations[0],
                 )
             grouped.extend((name, item) for name in pending)
@@ -731,6 +725,7 @@ _TERMINAL_WORDS: dict[str, str] = {
     "OPTIMIZATION": "'minimize'",
     "ASSIGNMENT": "'increase'",
     "$END": "the end of the file",
+    "<END-OF-FILE>": "the end of the file",
 }
 # Terminals a user never needs to be told about: they only exist to reject a feature.
 _UNMENTIONED = frozenset({"UNSUPPORTED_SECTION", "PREFERENCE", "PREFERENCE_NAME", "ARITHMETIC"})
@@ -799,6 +794,25 @@ _SECTION_TERMINALS = frozenset(
         "_EFFECT",
     }
 )
+_KNOWN_KEYWORDS = frozenset(
+    {
+        ":requirements",
+        ":types",
+        ":constants",
+        ":predicates",
+        ":functions",
+        ":action",
+        ":derived",
+        ":parameters",
+        ":precondition",
+        ":effect",
+        ":domain",
+        ":objects",
+        ":init",
+        ":goal",
+        ":metric",
+    }
+)
 _KEYWORDS = (
     "and",
     "or",
@@ -838,8 +852,12 @@ def _spelling(terminal: str) -> str | None:
 
 
 def _describe_expected(terminals: set[str] | frozenset[str]) -> str:
+    # the speed-up runs are alternatives of words listed anyway
+    hidden = _UNMENTIONED | {"FLAT_ATOMS", "OBJECT_NAMES"}
+    if "LPAR" in terminals:
+        hidden |= {"FLAT_ATOM"}
     ranked = sorted(
-        (t for t in terminals if t not in _UNMENTIONED),
+        (t for t in terminals if t not in hidden),
         key=lambda t: _ORDER.index(t) if t in _ORDER else len(_ORDER),
     )
     words = []
@@ -855,8 +873,9 @@ def _describe_expected(terminals: set[str] | frozenset[str]) -> str:
     return ", ".join(words[:-1]) + " or " + words[-1]
 
 
-_RUNS = frozenset({"FLAT_ATOM", "FLAT_ATOMS", "OBJECT_NAMES"})
-_ATOM_OR_WORD = re.compile(r"\([^()]*\)|[^\s;]+")
+_FLAT = frozenset({"FLAT_ATOM", "FLAT_ATOMS"})
+_FIRST_ATOM = re.compile(r"\([^()]*\)")
+_FIRST_WORD = re.compile(r"[()]|[^\s();]+")
 
 
 def _end_of(text: str) -> tuple[int, int]:
@@ -890,7 +909,7 @@ def _syntax_error(error: UnexpectedInput, text: str, file: str, start: str) -> I
         isinstance(error, UnexpectedEOF) or error.token.type == "$END"
     ):
         line, column = _end_of(text.rstrip()) if text.strip() else (1, 1)
-        expected = error.expected if isinstance(error, UnexpectedToken) else set(error.expected)
+        expected = _acceptable(error)
         found = "the end of the file"
         unclosed = _innermost_unclosed_paren(text)
         if unclosed:
@@ -898,12 +917,13 @@ def _syntax_error(error: UnexpectedInput, text: str, file: str, start: str) -> I
     elif isinstance(error, UnexpectedToken):
         token = error.token
         line, column = token.line, token.column
-        expected = error.expected
-        original = text[token.start_pos : token.end_pos] if token.start_pos is not None else token
-        if token.type in _RUNS:  # show the first atom or name of a run, not the whole run
-            original = original[: _ATOM_OR_WORD.match(original).end()]  # type: ignore[union-attr]
-        found = f"'{original}'"
-        hint = _hint(error, token, expected, start)
+        expected = _acceptable(error)
+        # The root lexer that made this token may have taken a run of names or atoms;
+        # the user is shown the first word (or flat atom) of it, as written.
+        first = (_FIRST_ATOM if token.type in _FLAT else _FIRST_WORD).match(text, token.start_pos)
+        found = f"'{first[0] if first else token}'"
+        word = _lower(first[0]) if first else str(token)
+        hint = _hint(error, word, expected, start)
     else:
         assert isinstance(error, UnexpectedCharacters)
         line, column = error.line, error.column
@@ -914,16 +934,31 @@ def _syntax_error(error: UnexpectedInput, text: str, file: str, start: str) -> I
     return InputError(message, location, source_context(text, line, column))
 
 
-def _hint(error: UnexpectedToken, token: Token, expected: Any, start: str) -> str:
+def _acceptable(error: UnexpectedToken | UnexpectedEOF) -> set[str]:
+    """The terminals that could really come next.
+
+    The set lark reports is the LALR lookahead of the parser's state, which merges the
+    contexts of a rule (after a goal it would list ':effect', allowed after a
+    precondition); feeding each candidate to a copy of the parser keeps only those that
+    fit here.  Only the error path pays for it.
+    """
+    parser = getattr(error, "interactive_parser", None)
+    if parser is not None:
+        return set(parser.accepts())
+    return set(error.expected)
+
+
+def _hint(error: UnexpectedToken, value: str, expected: Any, start: str) -> str:
     """A guess at the mistake behind a syntax error, where one is likely."""
-    value = token.value
-    if expected == {"$END"} and value == ")":
+    if set(expected) <= {"$END", "<END-OF-FILE>"} and value == ")":
         return " (unbalanced parentheses: this ')' closes nothing)"
     if "DOMAIN" in expected and value == "problem" and start == "domain":
         return " (this is a problem file, not a domain file)"
     if "PROBLEM" in expected and value == "domain" and start == "problem":
         return " (this is a domain file, not a problem file)"
     spellings = [s for s in map(_spelling, expected) if s]
+    if value in _KNOWN_KEYWORDS and value not in spellings:
+        return f" (a ')' missing before {value!r}?)"
     if value.startswith(":") and spellings:
         guess = difflib.get_close_matches(value, spellings, n=1, cutoff=0.6)
         known = "section" if any(t in _SECTION_TERMINALS for t in expected) else "keyword"

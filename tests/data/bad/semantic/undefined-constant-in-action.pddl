@@ -1,0 +1,20 @@
+; expect error at "t1": undefined constant 't1'
+(define (domain bw)
+  (:requirements :strips :typing :negative-preconditions :conditional-effects :action-costs :derived-predicates)
+  (:types block table - object)
+  (:constants t0 - table)
+  (:predicates (on ?x - block ?y - block) (ontable ?x - block) (clear ?x - block)
+               (handempty) (holding ?x - block) (above ?x ?y - block) (free ?t - table))
+  (:functions (total-cost) - number (weight ?b - block) - number)
+  (:derived (above ?x ?y - block) (on ?x ?y))
+  (:action pick-up
+    :parameters (?x - block)
+    :precondition (and (clear ?x) (ontable ?x) (handempty) (free t1))
+    :effect (and (not (ontable ?x)) (not (clear ?x)) (not (handempty)) (holding ?x)
+                 (forall (?z - block) (when (on ?z ?x) (clear ?z)))
+                 (increase (total-cost) (weight ?x))))
+  (:action stack
+    :parameters (?x ?y - block)
+    :precondition (and (holding ?x) (clear ?y) (not (= ?x ?y)))
+    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y)
+                 (increase (total-cost) 1))))

@@ -1,0 +1,1 @@
+; expect error at end: expected '('

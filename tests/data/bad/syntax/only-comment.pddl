@@ -1,0 +1,2 @@
+; expect error at end: expected '('
+; nothing here

@@ -1,0 +1,9 @@
+; input: problem
+; expect error at "(on b c))": expected ')'
+(define (problem p1)
+  (:domain bw)
+  (:objects a b c - block)
+  (:init (clear a) (clear b) (ontable a) (on b c) (handempty)
+         (= (total-cost) 0) (= (weight a) 1) (= (weight b) 2) (= (weight c) 3))
+  (:goal (on a b) (on b c))
+  (:metric minimize (total-cost)))

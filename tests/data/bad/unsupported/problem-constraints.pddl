@@ -1,0 +1,10 @@
+; input: problem
+; expect unsupported at ":constraints": state-trajectory constraints
+(define (problem p1)
+  (:domain bw)
+  (:objects a b c - block)
+  (:init (clear a) (clear b) (ontable a) (on b c) (handempty)
+         (= (total-cost) 0) (= (weight a) 1) (= (weight b) 2) (= (weight c) 3))
+  (:goal (and (on a b) (not (clear c))))
+  (:constraints (sometime (on a b)))
+  (:metric minimize (total-cost)))

@@ -12,12 +12,14 @@ which ``json`` does not report, and sees duplicate keys, which ``json`` silently
 
 Grounding builds a syntax-tree problem whose initial state is every atom with p > 0 (relaxed
 reachability from the atoms that are possibly true), marks the atoms with 0 < p < 1 as
-uncertain (they stay atoms of the task even when no action changes them) and asks for the
-goal atoms' wanted values, so relevance pruning keeps every goal atom.
+uncertain (they stay atoms of the task even when no action changes them); a goal atom the
+task lacks is static or unreachable, and keeps its initial truth (see
+:func:`ground_json_problem` for what relevance pruning may remove).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -65,6 +67,10 @@ class ProbabilisticProblem:
     def is_crisp(self) -> bool:
         """All probabilities are 0 or 1: the problem is classical (docs/belief.md)."""
         return all(a.probability in (0.0, 1.0) for a in self.init + self.goal)
+
+    def object_types(self, domain: ast.Domain) -> dict[str, tuple[str, ...]]:
+        """Every object's types, the domain's constants included."""
+        return {c.name: c.types for c in domain.constants} | {o.name: o.types for o in self.objects}
 
     def uncertain(self) -> tuple[ast.Atom, ...]:
         return tuple(a.atom for a in self.init if 0.0 < a.probability < 1.0)
@@ -126,11 +132,30 @@ def parse_json_problem(text: str, file: str, domain: ast.Domain) -> Probabilisti
     return _Checker(text, file, domain).problem(_Walker(text, file).document())
 
 
-def ground_json_problem(domain: ast.Domain, problem: ProbabilisticProblem) -> BeliefProblem:
-    """Ground with relaxed reachability from the possibly true atoms (see the module doc)."""
+def ground_json_problem(
+    domain: ast.Domain, problem: ProbabilisticProblem, *, prune_irrelevant: bool = True
+) -> BeliefProblem:
+    """Ground with relaxed reachability from the possibly true atoms.
+
+    A crisp problem is grounded exactly as its classical problem would be (relevance
+    pruning included), so that the belief planner and the discrete one search the same
+    task.  A soft goal is not a conjunction the plan must make true: every goal atom
+    matters on its own, even when the goal's wanted values can never hold together (an
+    SGN goal may be contradictory), so relevance to the conjunction would prune the
+    actions that bring the belief closest; soft problems keep every reachable action.
+    Without ``prune_irrelevant`` every action that can ever be applicable stays in the
+    task, which is what attempting a given plan needs (an absent action has applicability 0).
+    """
     from probplan.ground import ground
 
-    task = ground(domain, problem.classical(), uncertain=problem.uncertain())
+    classical = problem.classical()
+    crisp = problem.is_crisp
+    task = ground(
+        domain,
+        classical if crisp else dataclasses.replace(classical, goal=ast.TRUE),
+        uncertain=problem.uncertain(),
+        prune_irrelevant=prune_irrelevant and crisp,
+    )
     return belief_problem(task, problem)
 
 
@@ -148,6 +173,20 @@ def belief_problem(task: Task, problem: ProbabilisticProblem) -> BeliefProblem:
         target=np.array([a.probability for a in problem.goal], dtype=np.float64),
     )
     return BeliefProblem(task, initial, goal, problem.is_crisp)
+
+
+def fits(domain: ast.Domain, types: tuple[str, ...], wanted: tuple[str, ...]) -> bool:
+    """Whether an object of ``types`` may fill a parameter of type ``wanted`` (either-types)."""
+    parents = {t.name: t.parents for t in domain.types}
+    frontier, seen = list(types), set()
+    while frontier:
+        current = frontier.pop()
+        if current in wanted or ast.OBJECT_TYPE in wanted:
+            return True
+        if current not in seen:
+            seen.add(current)
+            frontier.extend(parents.get(current, ()))
+    return False
 
 
 # --- where things are in the text ----------------------------------------------------
@@ -250,7 +289,8 @@ class _Checker:
         self.domain = domain
         self.predicates = {p.name: p for p in domain.predicates}
         self.derived = {d.predicate for d in domain.derived}
-        self.types = {t.name: t.parents for t in domain.types}
+        # a parent named only after "-" is a type too
+        self.types = {p for t in domain.types for p in (t.name, *t.parents)} - {ast.OBJECT_TYPE}
         self.objects: dict[str, tuple[str, ...]] = {c.name: c.types for c in domain.constants}
 
     def error(self, message: str, where: SourceLocation) -> InputError:
@@ -259,16 +299,13 @@ class _Checker:
     def problem(self, root: _Value) -> ProbabilisticProblem:
         if root.kind != "object":
             raise self.error(
-                f"a JSON problem is an object with the sections {', '.join(SECTIONS)}; "
-                f"found {_found(root)}",
+                f"a JSON problem is an object with the sections {', '.join(SECTIONS)}; found {_found(root)}",
                 root.location,
             )
         sections: dict[str, _Value] = {}
         for key, where, value in self._members(root, "the problem"):
             if key not in SECTIONS:
-                raise self.error(
-                    f"unknown section {key!r} (expected one of: {', '.join(SECTIONS)})", where
-                )
+                raise self.error(f"unknown section {key!r} (expected one of: {', '.join(SECTIONS)})", where)
             sections[key] = value
         for key in REQUIRED_SECTIONS:
             if key not in sections:
@@ -334,8 +371,7 @@ class _Checker:
                 if type_name != ast.OBJECT_TYPE and type_name not in self.types:
                     known = ", ".join(sorted(self.types)) or "none but object"
                     raise self.error(
-                        f"objects: {key!r}: unknown type {type_value.data!r} (the domain's "
-                        f"types: {known})",
+                        f"objects: {key!r}: unknown type {type_value.data!r} (the domain's types: {known})",
                         type_value.location,
                     )
         else:
@@ -344,21 +380,22 @@ class _Checker:
                 f"found {_found(value)}",
                 value.location,
             )
-        result = []
+        result: list[ast.TypedName] = []
         for raw, type_name, where in declared:
             name = raw.lower()
             if not _NAME.match(name):
                 raise self.error(
-                    f"objects: {raw!r} is not a PDDL name (a letter, then letters, digits, "
-                    "'-' or '_')",
+                    f"objects: {raw!r} is not a PDDL name (a letter, then letters, digits, '-' or '_')",
                     where,
                 )
-            if name in self.objects:
+            if any(o.name == name for o in result):
+                raise self.error(f"objects: {raw!r} is declared twice", where)
+            if name in self.objects:  # a constant of the domain
                 if self.objects[name] == (type_name,):
-                    continue  # repeats a constant of the domain
+                    continue
                 raise self.error(
-                    f"objects: {raw!r} is declared twice (or is a constant of the domain "
-                    f"of type {' or '.join(self.objects[name])})",
+                    f"objects: {raw!r} is a constant of the domain of type "
+                    f"{' or '.join(self.objects[name])}, not {type_name}",
                     where,
                 )
             self.objects[name] = (type_name,)
@@ -416,7 +453,7 @@ class _Checker:
             if arg not in self.objects:
                 known = ", ".join(sorted(self.objects)) or "none"
                 raise self.error(f"{what}: unknown object {arg!r} (objects: {known})", where)
-            if not any(self._is_subtype(t, param.types) for t in self.objects[arg]):
+            if not fits(self.domain, self.objects[arg], param.types):
                 raise self.error(
                     f"{what}: object {arg!r} of type {' or '.join(self.objects[arg])} does not "
                     f"fit parameter {param.name} of {predicate!r}, which wants "
@@ -424,18 +461,6 @@ class _Checker:
                     where,
                 )
         return ast.Atom(predicate, tuple(ast.Constant(a) for a in args), where)
-
-    def _is_subtype(self, type_name: str, wanted: tuple[str, ...]) -> bool:
-        seen: set[str] = set()
-        frontier = [type_name]
-        while frontier:
-            current = frontier.pop()
-            if current in wanted or ast.OBJECT_TYPE in wanted:
-                return True
-            if current not in seen:
-                seen.add(current)
-                frontier.extend(self.types.get(current, ()))
-        return False
 
     def _probability(self, value: _Value, section: str, key: str) -> float:
         what = f"{section}: {key!r}"

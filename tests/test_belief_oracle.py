@@ -98,6 +98,44 @@ def tasks(draw, max_atoms: int = 8, max_actions: int = 4, conditional: bool = Tr
     )
 
 
+@st.composite
+def search_tasks(draw, max_atoms: int = 8, max_actions: int = 10) -> Task:
+    """Tasks worth searching: many small actions, a goal away from the initial state."""
+    n = draw(st.integers(3, max_atoms))
+    count = draw(st.integers(3, max_actions))
+    acts = []
+    for i in range(count):
+        pre_pos = draw(_subset(n, 2))
+        pre_neg = tuple(a for a in draw(_subset(n, 1)) if a not in pre_pos)
+        add = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=2, unique=True).map(tuple))
+        delete = draw(_subset(n, 2))
+        effects = ()
+        if draw(st.integers(0, 3)) == 0:
+            effects = (
+                ConditionalEffect(
+                    draw(_subset(n, 1)),
+                    draw(_subset(n, 1)),
+                    draw(_subset(n, 1)),
+                    draw(_subset(n, 1)),
+                ),
+            )
+        acts.append(Action(f"(act{i})", pre_pos, pre_neg, add, delete, effects, draw(st.integers(0, 3))))
+    init = frozenset(draw(_subset(n, n)))
+    goal_pos = tuple(a for a in draw(_subset(n, 3)) if a not in init) or (n - 1,)
+    goal_neg = tuple(a for a in draw(_subset(n, 1)) if a not in goal_pos)
+    return Task(
+        "random",
+        "random",
+        tuple(f"(p{i})" for i in range(n)),
+        n,
+        init,
+        goal_pos,
+        goal_neg,
+        tuple(acts),
+        has_costs=any(a.cost != 1 for a in acts),
+    )
+
+
 probabilities = st.one_of(
     st.sampled_from([0.0, 1.0, 0.5]),
     st.floats(0.0, 1.0, allow_nan=False, allow_subnormal=False),

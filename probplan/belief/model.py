@@ -81,6 +81,7 @@ class BeliefModel:
     effect_joint: np.ndarray  # int64 index into ``joint`` per entry, -1 if none
     joint: tuple[JointOutcome, ...]
     costs: np.ndarray  # int64 per action
+    generation_rank: np.ndarray  # int64 per action: its place in the discrete search's order
 
     @property
     def num_atoms(self) -> int:
@@ -196,15 +197,37 @@ def compile_model(task: Task) -> BeliefModel:
         effect_joint=np.array(joints_of_entries, dtype=np.int64),
         joint=tuple(joints),
         costs=np.fromiter((a.cost for a in task.actions), dtype=np.int64, count=len(task.actions)),
+        generation_rank=_generation_rank(task),
     )
+
+
+def _generation_rank(task: Task) -> np.ndarray:
+    """Where each action comes in the discrete search's successor order.
+
+    The discrete successor generator lists the applicable actions of a state in the
+    pre-order of its decision tree; belief search breaks applicability ties the same way,
+    so that on 0/1 beliefs it generates, and so expands, exactly what the discrete search does.
+    """
+    from probplan.search.successors import build_tree
+
+    root = build_tree(
+        [[(a, True) for a in act.pre_pos] + [(a, False) for a in act.pre_neg] for act in task.actions]
+    )
+    order: list[int] = []
+    stack = [root]
+    while stack:
+        here, children = stack.pop()
+        order.extend(here)
+        stack.extend(child for _, child in reversed(children))
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    return rank
 
 
 Term = tuple[tuple[int, ...], tuple[int, ...]]  # a conjunction: (true atoms, false atoms)
 
 
-def _effect_targets(
-    action: Action, fixed: dict[int, bool]
-) -> list[tuple[int, float | JointOutcome]]:
+def _effect_targets(action: Action, fixed: dict[int, bool]) -> list[tuple[int, float | JointOutcome]]:
     """(atom, q_g) for every atom the action may change, in atom order."""
     adders: dict[int, list[Term]] = {}
     deleters: dict[int, list[Term]] = {}
@@ -254,8 +277,7 @@ def _joint_outcome(
 ) -> float | JointOutcome:
     """Enumerate the free atoms of g's conditions: q_g = P(added or (g and not deleted) | γ)."""
     free = sorted(
-        {a for pos, neg in add_terms + delete_terms for a in pos + neg}
-        | (set() if atom in fixed else {atom})
+        {a for pos, neg in add_terms + delete_terms for a in pos + neg} | (set() if atom in fixed else {atom})
     )
     if len(free) > MAX_JOINT_ATOMS:
         raise UnsupportedFeature(

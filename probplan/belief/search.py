@@ -30,7 +30,6 @@ Two kinds of problem (docs/belief.md):
 
 from __future__ import annotations
 
-import heapq
 import itertools
 from collections import deque
 from collections.abc import Callable
@@ -41,16 +40,20 @@ import numpy as np
 from probplan.belief.goal import DEFAULT_DISTANCE, DISTANCES, GoalDistribution
 from probplan.belief.model import BeliefModel
 from probplan.outcome import Limits, SearchResult, Status
+from probplan.search import DEFAULT_WEIGHT
+from probplan.search.best_first import ordering
+from probplan.search.monitor import Monitor
+from probplan.search.open_lists import BucketQueue
 
-ALGORITHMS = ("wastar", "gbfs", "astar", "bfs")
-DEFAULT_ALGORITHM = "wastar"
+ALGORITHMS = ("astar", "wastar", "gbfs", "ucs", "bfs")
+DEFAULT_ALGORITHM = "astar"
 
 
 @dataclass(frozen=True)
 class BeliefSearchOptions:
     algorithm: str = DEFAULT_ALGORITHM
     distance: str = DEFAULT_DISTANCE
-    weight: float = 5.0  # wastar: f = g + weight · h
+    weight: float = DEFAULT_WEIGHT  # wastar: f = g + weight · h
     tolerance: float = 0.5
     min_applicability: float = 0.5
     duplicate_bins: int = 2
@@ -61,7 +64,11 @@ class BeliefSearchOptions:
 
 @dataclass
 class _Nodes:
-    """The search graph as parallel lists; node 0 is the initial belief."""
+    """The search graph as parallel lists; node 0 is the initial belief.
+
+    A generated node is its parent's belief with a few entries changed: the changes of one
+    expansion are kept once, as (atoms, values, row bounds), and a node points at its row.
+    """
 
     parent: list[int] = field(default_factory=list)
     action: list[int] = field(default_factory=list)
@@ -69,27 +76,16 @@ class _Nodes:
     h: list[float] = field(default_factory=list)
     violations: list[int] = field(default_factory=list)  # goal atoms failing the goal test
     key: list[int] = field(default_factory=list)
-    # a generated node is its parent's belief with a few entries changed
-    changed_atoms: list[np.ndarray | None] = field(default_factory=list)
-    changed_values: list[np.ndarray | None] = field(default_factory=list)
+    change: list[tuple[tuple[np.ndarray, np.ndarray, list[int]], int] | None] = field(default_factory=list)
     beliefs: dict[int, np.ndarray] = field(default_factory=dict)  # expanded nodes only
-
-    def add(self, parent, action, g, h, violations, key, atoms, values) -> int:
-        self.parent.append(parent)
-        self.action.append(action)
-        self.g.append(g)
-        self.h.append(h)
-        self.violations.append(violations)
-        self.key.append(key)
-        self.changed_atoms.append(atoms)
-        self.changed_values.append(values)
-        return len(self.parent) - 1
 
     def belief(self, node: int) -> np.ndarray:
         if node in self.beliefs:
             return self.beliefs[node]
+        (atoms, values, bounds), row = self.change[node]
+        lo, hi = bounds[row], bounds[row + 1]
         p = self.beliefs[self.parent[node]].copy()
-        p[self.changed_atoms[node]] = self.changed_values[node]
+        p[atoms[lo:hi]] = values[lo:hi]
         return p
 
     def plan(self, node: int) -> tuple[int, ...]:
@@ -137,9 +133,7 @@ class _Keys:
         starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
         high_by_row = np.bitwise_xor.reduceat(high, starts)
         low_by_row = np.bitwise_xor.reduceat(low, starts)
-        for r, hi, lo in zip(
-            rows[starts].tolist(), high_by_row.tolist(), low_by_row.tolist(), strict=True
-        ):
+        for r, hi, lo in zip(rows[starts].tolist(), high_by_row.tolist(), low_by_row.tolist(), strict=True):
             keys[r] = key ^ ((hi << 64) | lo)
         return keys
 
@@ -164,64 +158,60 @@ class _Search:
         self.model: BeliefModel = model
         self.goal: GoalDistribution = goal
         self.options: BeliefSearchOptions = options
-        self.limits: Limits = limits
         self.crisp = crisp
-        self.progress = progress
+        self.monitor = Monitor(limits, progress)
         self.terms = DISTANCES[options.distance]
         self.goal_column = np.full(model.num_atoms, -1, dtype=np.int64)
         inside = goal.index >= 0
         self.goal_column[goal.index[inside]] = np.flatnonzero(inside)
         self.keys = _Keys(model.num_atoms, options.duplicate_bins)
-        self.nodes = _Nodes()
+        self.nodes = nodes = _Nodes()
         marginals = goal.marginals(initial)
-        self.nodes.add(
-            -1,
-            -1,
-            0,
-            float(self.terms(marginals, goal.target).sum()),
-            int(goal.violated(marginals, options.tolerance).sum()),
-            self.keys.of(initial),
-            None,
-            None,
-        )
-        self.nodes.beliefs[0] = initial
-        self.best_g: dict[int, int] = {self.nodes.key[0]: 0}
-        self.reopen = options.algorithm in ("astar", "wastar")
+        nodes.parent.append(-1)
+        nodes.action.append(-1)
+        nodes.g.append(0)
+        nodes.h.append(float(self.terms(marginals, goal.target).sum()))
+        nodes.violations.append(int(goal.violated(marginals, options.tolerance).sum()))
+        nodes.key.append(self.keys.of(initial))
+        nodes.change.append(None)
+        nodes.beliefs[0] = initial
+        self.best_g: dict[int, int] = {nodes.key[0]: 0}
+        self.node_of: dict[int, int] = {nodes.key[0]: 0}  # the node holding each key's best g
         self.breadth_first = options.algorithm == "bfs"
-        self.order = itertools.count()
-        self.fifo: deque[int] = deque()
-        self.heap: list[tuple[tuple[float, ...], int, int]] = []
+        if self.breadth_first:
+            self.fifo: deque[int] = deque()
+            self.reopen = False
+        else:
+            order = ordering(options.algorithm, options.weight)
+            self.key_of, self.reopen = order.key, order.reopen
+            self.queue: BucketQueue[int] = BucketQueue()
+        # a crisp key is a state, so a cheaper path may take over the node (as in the discrete
+        # search); a soft key covers beliefs that differ, and each node keeps its own path
+        self.repoint = crisp and not self.reopen and not self.breadth_first
         self.expanded = self.generated = 0
         self.best = 0
         self.best_improved = False
         self.stop = "exhausted"
 
-    def priority(self, g: int, h: float) -> tuple[float, ...]:
-        algorithm = self.options.algorithm
-        if algorithm == "gbfs":
-            return (h,)
-        if algorithm == "astar":
-            return (g + h, h)
-        return (g + self.options.weight * h, h)
-
     def push(self, node: int) -> None:
         if self.breadth_first:
             self.fifo.append(node)
         else:
-            entry = (self.priority(self.nodes.g[node], self.nodes.h[node]), next(self.order), node)
-            heapq.heappush(self.heap, entry)
+            self.queue.push(self.key_of(self.nodes.g[node], self.nodes.h[node]), node)
 
     def pop(self) -> int | None:
         if self.breadth_first:
             return self.fifo.popleft() if self.fifo else None
-        return heapq.heappop(self.heap)[2] if self.heap else None
+        return self.queue.pop() if len(self.queue) else None
 
     def finish(self, status: Status, node: int | None = None) -> SearchResult:
         nodes = self.nodes
+        self.monitor.check(self.expanded, self.generated)
+        plan = None if node is None else (self.crisp_plan(node) if self.crisp else nodes.plan(node))
         return SearchResult(
             status,
-            None if node is None else nodes.plan(node),
-            None if node is None else nodes.g[node],
+            plan,
+            None if plan is None else int(self.model.costs[list(plan)].sum()),
             self.expanded,
             self.generated,
             {
@@ -231,9 +221,27 @@ class _Search:
             },
         )
 
+    def crisp_plan(self, node: int) -> tuple[int, ...]:
+        """The plan along the node's path, each step the cheapest (then lowest) action taking
+        one state to the next: how the discrete search reads its plans off parent states."""
+        path = [node]
+        while self.nodes.parent[path[-1]] >= 0:
+            path.append(self.nodes.parent[path[-1]])
+        path.reverse()
+        model, costs = self.model, self.model.costs
+        plan = []
+        for before, after in itertools.pairwise(path):
+            p, q = self.nodes.belief(before), self.nodes.belief(after)
+            app = model.applicability(p)
+            applicable = np.flatnonzero(app == 1.0)
+            successors = model.attempt_many(p, applicable, app[applicable])
+            leading = applicable[(successors == q).all(axis=1)]
+            plan.append(int(min(leading.tolist(), key=lambda a: (costs[a], a))))
+        return tuple(plan)
+
     def run(self) -> SearchResult:
-        nodes, options = self.nodes, self.options
-        if nodes.violations[0] == 0:
+        nodes, options, monitor = self.nodes, self.options, self.monitor
+        if self.breadth_first and nodes.violations[0] == 0:
             self.stop = "goal"
             return self.finish(Status.SOLVED, 0)
         self.push(0)
@@ -241,19 +249,14 @@ class _Search:
         while (node := self.pop()) is not None:
             if self.reopen and nodes.g[node] > self.best_g[nodes.key[node]]:
                 continue  # a cheaper path to this belief was found after this entry was pushed
+            stop = monitor.check(self.expanded, self.generated)
+            if stop is not None:
+                self.stop = "limit"
+                return self.finish(stop)
+            self.expanded += 1
             if not self.breadth_first and nodes.violations[node] == 0:
                 self.stop = "goal"
                 return self.finish(Status.SOLVED, node)
-            if self.limits.expired():
-                self.stop = "limit"
-                return self.finish(Status.TIMEOUT)
-            if (
-                self.limits.max_expansions is not None
-                and self.expanded >= self.limits.max_expansions
-            ):
-                self.stop = "limit"
-                return self.finish(Status.UNSOLVED)
-            self.expanded += 1
             since_best += 1
             goal_child = self.expand(node)
             if goal_child is not None:
@@ -275,12 +278,13 @@ class _Search:
         self.best_improved = False
         p = nodes.belief(node)
         nodes.beliefs[node] = p
-        nodes.changed_atoms[node] = nodes.changed_values[node] = None
+        nodes.change[node] = None
         app = model.applicability(p)
         candidates = np.flatnonzero((app >= options.min_applicability) & (app > 0.0))
         if len(candidates) == 0:
             return None
-        candidates = candidates[np.argsort(-app[candidates], kind="stable")]
+        # by applicability, ties in the order the discrete search generates successors
+        candidates = candidates[np.lexsort((model.generation_rank[candidates], -app[candidates]))]
         k = len(candidates)
         rows, atoms, values = model.attempt_changes(p, candidates, app[candidates])
         old = p[atoms]
@@ -293,42 +297,46 @@ class _Search:
         h = nodes.h[node] + np.bincount(goal_rows, weights=dh, minlength=k)
         wanted = self.goal.wanted[goal_cols]
         tol = options.tolerance
-        dv = (np.abs(new_goal - wanted) > tol).astype(np.int64) - (
-            np.abs(old_goal - wanted) > tol
-        ).astype(np.int64)
+        dv = (np.abs(new_goal - wanted) > tol).astype(np.int64) - (np.abs(old_goal - wanted) > tol).astype(
+            np.int64
+        )
         violations = nodes.violations[node] + np.bincount(goal_rows, weights=dv, minlength=k)
         keys = self.keys.updated(nodes.key[node], rows, atoms, old, values, k)
-        bounds = np.searchsorted(rows, np.arange(k + 1))
-        costs = model.costs[candidates].tolist()
-        g_parent = nodes.g[node]
+        batch = (atoms, values, np.searchsorted(rows, np.arange(k + 1)).tolist())
+        g = nodes.g[node] + model.costs[candidates]
+        g_list, h_list = g.tolist(), h.tolist()
+        violation_list = np.rint(violations).astype(np.int64).tolist()
+        best_g, node_of, reopen = self.best_g, self.node_of, self.reopen
+        self.generated += k
         for r, action in enumerate(candidates.tolist()):
-            self.generated += 1
-            g = g_parent + costs[r]
-            key = keys[r]
-            known = self.best_g.get(key)
-            if known is not None and not (self.reopen and g < known):
-                continue
-            self.best_g[key] = g
-            lo, hi = bounds[r], bounds[r + 1]
-            child = nodes.add(
-                node,
-                action,
-                g,
-                float(h[r]),
-                int(round(violations[r])),
-                key,
-                atoms[lo:hi],
-                values[lo:hi],
-            )
-            if nodes.h[child] < nodes.h[self.best] - options.min_improvement:
+            key, g_child = keys[r], g_list[r]
+            known = best_g.get(key)
+            if known is not None:
+                if g_child >= known:
+                    continue
+                if not reopen:
+                    if self.repoint:
+                        same = node_of[key]
+                        nodes.parent[same], nodes.action[same] = node, action
+                        nodes.g[same], nodes.change[same] = g_child, (batch, r)
+                        best_g[key] = g_child
+                    continue
+            best_g[key] = g_child
+            child = len(nodes.parent)
+            node_of[key] = child
+            nodes.parent.append(node)
+            nodes.action.append(action)
+            nodes.g.append(g_child)
+            nodes.h.append(h_list[r])
+            nodes.violations.append(violation_list[r])
+            nodes.key.append(key)
+            nodes.change.append((batch, r))
+            if h_list[r] < nodes.h[self.best] - options.min_improvement:
                 self.best = child
                 self.best_improved = True
-                if self.progress:
-                    self.progress(
-                        f"best distance {nodes.h[child]:.4f} at g={g}, "
-                        f"expanded {self.expanded}, generated {self.generated}"
-                    )
-            if self.breadth_first and nodes.violations[child] == 0:
+                self.monitor.check(self.expanded, self.generated)
+                self.monitor.report(f"best distance {h_list[r]:.4f} at g {g_child}")
+            if self.breadth_first and violation_list[r] == 0:
                 return child
             self.push(child)
         return None

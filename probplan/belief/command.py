@@ -1,0 +1,226 @@
+"""``probplan solve DOMAIN PROBLEM.json``: the belief planner, or the SP baseline.
+
+``probplan.commands.solve`` owns the command line; it adds the options below
+(:func:`add_arguments`) and hands a ``.json`` problem to :func:`run_solve`.  Without
+``--discretize`` the Continuous Planner searches in belief space; with ``--discretize T``
+the probabilities are thresholded into a classical problem and the discrete search plans
+for it — the paper's SP baseline, which fails (exit 11) when the thresholded state or goal
+is invalid.  Either way the plan is then attempted on the belief, and the ``belief`` object
+of ``--json`` says how close it gets: the final distance to the goal distribution and the
+probability that every goal atom takes its wanted value.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from typing import Any
+
+import numpy as np
+
+from probplan.belief.goal import DISTANCES
+from probplan.belief.model import BeliefModel, compile_model
+from probplan.belief.search import ALGORITHMS, DEFAULT_ALGORITHM, BeliefSearchOptions, search
+from probplan.commands.report import StageTimes, emit
+from probplan.errors import InputError
+from probplan.jsonproblem import BeliefProblem, ground_json_problem, load_json_problem
+from probplan.outcome import Limits, SearchResult
+from probplan.pddl.parser import load_domain
+
+_DEFAULTS = BeliefSearchOptions()
+
+
+def _probability(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a probability in [0, 1], got {text}")
+    return value
+
+
+def _positive_probability(text: str) -> float:
+    value = _probability(text)
+    if value == 0.0:
+        raise argparse.ArgumentTypeError("must be greater than 0 (0 would attempt everything)")
+    return value
+
+
+def _tolerance(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a tolerance in [0, 1), got {text}")
+    return value
+
+
+def _at_least(minimum: int):
+    def parse(text: str) -> int:
+        value = int(text)
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer ≥ {minimum}, got {text}")
+        return value
+
+    return parse
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("probabilistic (.json) problems (docs/belief.md)")
+    group.add_argument(
+        "--discretize",
+        type=_probability,
+        metavar="THRESHOLD",
+        help="the SP baseline: an atom is true iff p >= THRESHOLD, then classical search",
+    )
+    group.add_argument(
+        "--distance",
+        choices=sorted(DISTANCES),
+        default=_DEFAULTS.distance,
+        help=f"distance of a belief to the goal distribution (default {_DEFAULTS.distance})",
+    )
+    group.add_argument(
+        "--goal-tolerance",
+        type=_tolerance,
+        default=_DEFAULTS.tolerance,
+        metavar="TOL",
+        help=f"goal test: each goal atom within TOL of its wanted value (default {_DEFAULTS.tolerance})",
+    )
+    group.add_argument(
+        "--min-applicability",
+        type=_positive_probability,
+        default=_DEFAULTS.min_applicability,
+        metavar="P",
+        help=f"attempt only actions at least this applicable (default {_DEFAULTS.min_applicability})",
+    )
+    group.add_argument(
+        "--duplicate-bins",
+        type=_at_least(2),
+        default=_DEFAULTS.duplicate_bins,
+        metavar="N",
+        help="duplicate detection: beliefs with the same of N bins per atom are one node "
+        f"(default {_DEFAULTS.duplicate_bins}: thresholded at 0.5)",
+    )
+    group.add_argument(
+        "--patience",
+        type=_at_least(1),
+        default=_DEFAULTS.patience,
+        metavar="N",
+        help="soft problems: stop after N expansions without a better distance "
+        f"(default {_DEFAULTS.patience})",
+    )
+    group.add_argument(
+        "--require-goal",
+        action="store_true",
+        help="fail (exit 12) instead of returning the plan to the closest belief found "
+        "when the goal test is never met",
+    )
+
+
+def run_solve(args: argparse.Namespace) -> int:
+    limits = Limits.from_seconds(args.time_limit)
+    times = StageTimes()
+    with times.stage("parse"):
+        domain = load_domain(args.domain)
+        problem = load_json_problem(args.problem, domain)
+    with times.stage("ground"):
+        # the SP plan is attempted on the belief afterwards: keep every applicable action
+        belief = ground_json_problem(domain, problem, prune_irrelevant=args.discretize is None)
+        model = compile_model(belief.task)
+    if args.discretize is not None:
+        return _run_discretized(args, domain, problem, belief, model, limits, times)
+    options = _options(args)
+    progress = None if args.quiet else (lambda line: print(f"; {line}", file=sys.stderr))
+    with times.stage("search"):
+        result = search(
+            model,
+            belief.goal,
+            belief.initial,
+            options,
+            limits,
+            crisp=belief.is_crisp,
+            progress=progress,
+        )
+    report = _belief_report(model, belief, result.plan, options.distance, options.tolerance)
+    report.update(result.statistics)
+    return _emit(args, belief, result, times, report)
+
+
+def _options(args: argparse.Namespace) -> BeliefSearchOptions:
+    algorithm = getattr(args, "search", None) or DEFAULT_ALGORITHM
+    if algorithm not in ALGORITHMS:
+        raise InputError(f"--search {algorithm}: the belief planner offers {', '.join(ALGORITHMS)}")
+    weight = getattr(args, "weight", None)
+    return BeliefSearchOptions(
+        algorithm=algorithm,
+        distance=args.distance,
+        weight=_DEFAULTS.weight if weight is None else weight,
+        tolerance=args.goal_tolerance,
+        min_applicability=args.min_applicability,
+        duplicate_bins=args.duplicate_bins,
+        patience=args.patience,
+        require_goal=args.require_goal,
+    )
+
+
+def _run_discretized(args, domain, problem, belief, model, limits, times) -> int:
+    from probplan.ground import ground
+    from probplan.search import plan as classical_plan
+
+    with times.stage("ground"):
+        task = ground(domain, problem.classical(args.discretize))
+    with times.stage("search"):
+        result = classical_plan(task, args.search, args.heuristic, limits)
+    plan = None
+    if result.plan is not None:  # the same actions in the belief task (absent: never applicable)
+        index = {a.name: i for i, a in enumerate(belief.task.actions)}
+        plan = tuple(index.get(task.actions[i].name, -1) for i in result.plan)
+    report = _belief_report(model, belief, plan, args.distance, args.goal_tolerance)
+    report["discretize"] = args.discretize
+    return _emit(args, belief, result, times, report, task=task)
+
+
+def _belief_report(
+    model: BeliefModel,
+    belief: BeliefProblem,
+    plan: tuple[int, ...] | None,
+    distance: str,
+    tolerance: float,
+) -> dict[str, Any]:
+    """The plan attempted on the initial belief: where it ends relative to the goal."""
+    goal = belief.goal
+    p = belief.initial
+    applicability = []
+    for action in plan or ():
+        app = float(model.applicability(p)[action]) if action >= 0 else 0.0
+        applicability.append(app)
+        if action >= 0:
+            p = model.attempt(p, action, app)
+    return {
+        "distance": distance,
+        "initial_distance": float(goal.distance(belief.initial, distance)),
+        "final_distance": float(goal.distance(p, distance)),
+        "initial_goal_probability": float(goal.probability(belief.initial)),
+        "goal_probability": float(goal.probability(p)),
+        "goal_test": bool(goal.satisfied(p, tolerance)),
+        "tolerance": tolerance,
+        "applicability": applicability,
+        "goal_atoms": dict(zip(goal.atoms, np.round(goal.marginals(p), 6).tolist(), strict=True)),
+    }
+
+
+def _emit(args, belief, result: SearchResult, times, report, task=None) -> int:
+    if not args.quiet and not args.json:
+        print(
+            f"; belief: {report['distance']} distance {report['initial_distance']:.4f} -> "
+            f"{report['final_distance']:.4f}, goal probability "
+            f"{report['initial_goal_probability']:.4g} -> {report['goal_probability']:.4g}, "
+            f"goal test {'passed' if report['goal_test'] else 'not passed'}",
+            file=sys.stderr,
+        )
+    return emit(
+        task or belief.task,
+        dataclasses.replace(result, statistics={}),
+        times,
+        as_json=args.json,
+        plan_file=args.plan_file,
+        quiet=args.quiet,
+        extra={"belief": report},
+    )

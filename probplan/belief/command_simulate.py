@@ -1,0 +1,110 @@
+"""``probplan simulate DOMAIN PROBLEM.json PLAN``: attempt a plan's actions on the belief.
+
+After each step it prints the action's applicability and the belief: every fluent atom of
+the task with p > 0, written as in the JSON problem format (an atom not listed has p = 0).
+``--json`` gives ``{"initial": {ATOM: P}, "steps": [{"action", "applicability", "belief"}]}``.
+
+The task is grounded without relevance pruning, so every action that can ever be
+applicable is in it; a well-formed plan step that is not (its precondition is unreachable
+from the possibly true atoms) has applicability 0 and leaves the belief as it is.  A step
+naming an unknown action or object, with the wrong arity or a wrongly typed object, is an
+input error at its line and column in the plan file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from probplan.belief.model import compile_model
+from probplan.errors import InputError
+from probplan.jsonproblem import ProbabilisticProblem, fits, ground_json_problem, load_json_problem
+from probplan.pddl import syntax as ast
+from probplan.pddl.parser import load_domain
+from probplan.pddl.plan import PlanStep, parse_plan
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("domain", help="the domain file (.pddl)")
+    parser.add_argument("problem", help="the probabilistic problem (.json)")
+    parser.add_argument("plan", help="the plan file: one (action arg ...) per line")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    domain = load_domain(args.domain)
+    problem = load_json_problem(args.problem, domain)
+    try:
+        plan_text = Path(args.plan).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"cannot read plan file {args.plan}: {error}") from None
+    steps = parse_plan(plan_text, args.plan)
+    belief = ground_json_problem(domain, problem, prune_irrelevant=False)
+    model = compile_model(belief.task)
+    index = {a.name: i for i, a in enumerate(belief.task.actions)}
+    actions = [_resolve(step, domain, problem, index) for step in steps]
+
+    atoms = belief.task.atoms
+    p = belief.initial
+    initial = _listing(atoms, p)
+    trace = []
+    for step, action in zip(steps, actions, strict=True):
+        app = float(model.applicability(p)[action]) if action is not None else 0.0
+        if action is not None:
+            p = model.attempt(p, action, app)
+        trace.append({"action": _name(step), "applicability": app, "belief": _listing(atoms, p)})
+
+    if args.json:
+        print(json.dumps({"initial": initial, "steps": trace}))
+        return 0
+    print("; initial belief")
+    _print_belief(initial)
+    for number, entry in enumerate(trace, start=1):
+        print(f"; step {number}: {entry['action']} applicability {entry['applicability']:.6g}")
+        _print_belief(entry["belief"])
+    return 0
+
+
+def _name(step: PlanStep) -> str:
+    return "(" + " ".join([step.action, *step.args]) + ")"
+
+
+def _resolve(
+    step: PlanStep, domain: ast.Domain, problem: ProbabilisticProblem, index: dict[str, int]
+) -> int | None:
+    """The step's action in the task; None for a well-formed step that can never apply."""
+    name = _name(step)
+    if name in index:
+        return index[name]
+    definition = next((a for a in domain.actions if a.name == step.action), None)
+    if definition is None:
+        known = ", ".join(a.name for a in domain.actions)
+        raise InputError(f"unknown action {step.action!r} (the domain's actions: {known})", step.location)
+    if len(step.args) != len(definition.params):
+        raise InputError(
+            f"{name}: {step.action!r} takes {len(definition.params)} argument(s), found {len(step.args)}",
+            step.location,
+        )
+    types = problem.object_types(domain)
+    for arg, param in zip(step.args, definition.params, strict=True):
+        if arg not in types:
+            raise InputError(f"{name}: unknown object {arg!r}", step.location)
+        if not fits(domain, types[arg], param.types):
+            raise InputError(
+                f"{name}: object {arg!r} of type {' or '.join(types[arg])} does not fit "
+                f"parameter {param.name}, which wants {' or '.join(param.types)}",
+                step.location,
+            )
+    return None
+
+
+def _listing(atoms: tuple[str, ...], p: np.ndarray) -> dict[str, float]:
+    return {atoms[i]: float(p[i]) for i in np.flatnonzero(p > 0.0)}
+
+
+def _print_belief(belief: dict[str, float]) -> None:
+    for atom, probability in belief.items():
+        print(f"{atom} {probability:.6g}")

@@ -69,24 +69,22 @@ def format_problem(problem: Problem) -> str:
         sections.append(_line(["(:requirements", *problem.requirements], ")"))
     if problem.objects:
         sections.append(_list_section(":objects", _typed_words(problem.objects)))
-    facts = [_render(_atom(atom), 2) for atom in problem.init]
-    facts += [
-        f"(= {_render(_function(fact.function), 2)} {fact.value})" for fact in problem.numeric_init
-    ]
+    facts = [_flat(_atom(atom)) for atom in problem.init]
+    facts += [f"(= {_flat(_function(fact.function))} {fact.value})" for fact in problem.numeric_init]
     sections.append(_block(":init", facts))
-    sections.append(f"{INDENT}(:goal {_render(_condition(problem.goal), 2)})")
+    sections.append(INDENT + _render(_condition(problem.goal), 2, "(:goal ", tail=1) + ")")
     if problem.metric is not None:
-        expression = _render(_function(problem.metric.expression), 2)
+        expression = _flat(_function(problem.metric.expression))
         sections.append(f"{INDENT}(:metric {problem.metric.direction} {expression})")
     return _define(f"(problem {problem.name})", sections)
 
 
 def format_condition(condition: Condition) -> str:
-    return _render(_condition(condition), 0)
+    return _render(_condition(condition), 0, tail=0)
 
 
 def format_effect(effect: Effect) -> str:
-    return _render(_effect(effect), 0)
+    return _render(_effect(effect), 0, tail=0)
 
 
 # --- sections ----------------------------------------------------------------------------
@@ -101,26 +99,23 @@ def _line(words: list[str], close: str) -> str:
 
 
 def _list_section(keyword: str, words: list[str]) -> str:
-    """A typed list: on one line if it fits, else one ``names - type`` group per line,
-    a long group wrapped like a paragraph."""
+    """A typed list: on one line if it fits, else one ``names - type`` group per line."""
     single = f"{INDENT}({keyword} " + " ".join(words) + ")"
     if len(single) <= WIDTH:
         return single
+    lines = [f"{INDENT}({keyword}"]
+    lines += [_wrapped("", group.split(" "), len(INDENT * 2)) for group in _groups(words)]
+    return f"\n{INDENT * 2}".join(lines) + ")"
+
+
+def _groups(words: list[str]) -> list[str]:
+    """The ``names - type`` groups of a typed list's words, each as one string."""
     groups: list[list[str]] = [[]]
     for index, word in enumerate(words):
         groups[-1].append(word)
         if index > 0 and words[index - 1] == "-" and index + 1 < len(words):
             groups.append([])
-    lines = [f"{INDENT}({keyword}"]
-    for group in groups:
-        current = INDENT * 2
-        for word in group:
-            if len(current) + len(word) >= WIDTH and current.strip():
-                lines.append(current.rstrip())
-                current = INDENT * 3
-            current += word + " "
-        lines.append(current.rstrip())
-    return "\n".join(lines) + ")"
+    return [" ".join(group) for group in groups if group]
 
 
 def _block(keyword: str, items: list[str]) -> str:
@@ -132,25 +127,38 @@ def _block(keyword: str, items: list[str]) -> str:
 
 
 def _action(action: ActionDef) -> str:
-    lines = [f"{INDENT}(:action {action.name}", f"{INDENT * 2}:parameters {_params(action.params)}"]
+    groups = _groups(_typed_words(action.params))
+    parameters = _wrapped(":parameters (", groups, len(INDENT * 2)) + ")"
+    lines = [f"{INDENT}(:action {action.name}", INDENT * 2 + parameters]
     if action.precondition != TRUE:
-        lines.append(f"{INDENT * 2}:precondition {_render(_condition(action.precondition), 4)}")
+        precondition = _condition(action.precondition)
+        tail = 0 if action.effect != AndEffect(()) else 1
+        lines.append(INDENT * 2 + _render(precondition, 4, ":precondition ", tail))
     if action.effect != AndEffect(()):
-        lines.append(f"{INDENT * 2}:effect {_render(_effect(action.effect), 4)}")
+        lines.append(INDENT * 2 + _render(_effect(action.effect), 4, ":effect ", tail=1))
     return "\n".join(lines) + ")"
 
 
 def _derived(rule: DerivedDef) -> str:
     head = _skeleton(rule.predicate, rule.params)
-    return f"{INDENT}(:derived {head}\n{INDENT * 2}{_render(_condition(rule.body), 4)})"
+    body = _render(_condition(rule.body), 4, tail=1)
+    return f"{INDENT}(:derived {head}\n{INDENT * 2}{body})"
 
 
 def _skeleton(name: str, params: tuple[TypedName, ...]) -> str:
     return "(" + " ".join([name, *_typed_words(params)]) + ")"
 
 
-def _params(params: tuple[TypedName, ...]) -> str:
-    return "(" + " ".join(_typed_words(params)) + ")"
+def _wrapped(opening: str, units: list[str], indent: int) -> str:
+    """Units after ``opening``, filled up to the width, continuation lines aligned after it."""
+    lines = [opening]
+    for unit in units:
+        fresh = len(lines[-1]) == len(opening)
+        if not fresh and indent + len(lines[-1]) + 1 + len(unit) >= WIDTH:
+            lines.append(" " * len(opening))
+            fresh = True
+        lines[-1] += unit if fresh else " " + unit
+    return ("\n" + " " * indent).join(lines)
 
 
 def _typed_words(names: tuple[TypedName, ...] | list[TypedName]) -> list[str]:
@@ -227,16 +235,22 @@ def _flat(sexp: Sexp) -> str:
     return "(" + " ".join(map(_flat, sexp)) + ")"
 
 
-def _render(sexp: Sexp, column: int) -> str:
-    """One line if it fits from ``column`` on; else the head, then one child per line."""
+def _render(sexp: Sexp, indent: int, prefix: str = "", tail: int = 1) -> str:
+    """``sexp`` after ``prefix`` on a line indented by ``indent``, followed by ``tail``
+    closing parentheses: on one line if it all fits, else the head, then one child per
+    line, indented one step more."""
     flat = _flat(sexp)
-    if isinstance(sexp, str) or column + len(flat) <= WIDTH or len(sexp) < 2:
-        return flat
+    fits = indent + len(prefix) + len(flat) + tail <= WIDTH
+    if isinstance(sexp, str) or fits or len(sexp) < 2:
+        return prefix + flat
     head, *rest = sexp
     # Keep a quantifier's variable list on the head's line: "(forall (?x - t)".
     if head in ("forall", "exists") and not isinstance(rest[0], str):
         head = f"{head} {_flat(rest[0])}"
         rest = rest[1:]
-    inner = column + len(INDENT)
-    children = "".join("\n" + " " * inner + _render(child, inner) for child in rest)
-    return f"({_flat(head)}{children})"
+    inner = indent + len(INDENT)
+    children = [
+        "\n" + " " * inner + _render(child, inner, "", tail + 1 if last else 0)
+        for last, child in ((i == len(rest) - 1, c) for i, c in enumerate(rest))
+    ]
+    return f"{prefix}({_flat(head)}" + "".join(children) + ")"

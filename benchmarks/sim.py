@@ -48,9 +48,7 @@ def random_walk(make_env, options, actions: int, noise: float, seed: int = 0):
         while done < actions:
             env.reset(seed=episode, **options[episode % len(options)])
             episode += 1
-            task = ground(
-                symbolic.load_domain(env.domain_name), env.problem(), prune_irrelevant=False
-            )
+            task = ground(symbolic.load_domain(env.domain_name), env.problem(), prune_irrelevant=False)
             index = task.atom_index
             for _ in range(min(25, actions - done)):
                 before = task.derive(index[a] for a in env.symbols())
@@ -123,10 +121,7 @@ def main() -> None:
             times, agreed, done, mismatches = random_walk(make_env, options, args.walk, noise)
             wall = time.perf_counter() - start
             every = [t for ts in times.values() for t in ts]
-            print(
-                f"random walk, noise {noise} m: {done} actions in {wall:.2f} s; "
-                f"per action {ms(every)}"
-            )
+            print(f"random walk, noise {noise} m: {done} actions in {wall:.2f} s; per action {ms(every)}")
             for action, ts in sorted(times.items()):
                 print(f"  {action:<20} {len(ts):5d} actions, {ms(ts)}")
             print(f"  agreement with the planner: {agreed}/{done} = {100 * agreed / done:.2f}%")
@@ -138,9 +133,7 @@ def main() -> None:
             if len(mismatches) > 10:
                 print(f"  ... and {len(mismatches) - 10} more")
         tasks = ntp if name == "stacking" and ntp is not None else None
-        walls, seconds, lengths, reached, total = demos(
-            make_env, options[:1], args.demos, args.images, tasks
-        )
+        walls, seconds, lengths, reached, total = demos(make_env, options[:1], args.demos, args.images, tasks)
         source = "NTP tasks" if tasks else "generated tasks"
         print(
             f"demonstrations ({source}{', with images' if args.images else ''}): "

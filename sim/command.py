@@ -17,21 +17,15 @@ from probplan.errors import InputError
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "domain", choices=("stacking", "sorting"), help="Block Stacking or Object Sorting"
-    )
+    parser.add_argument("domain", choices=("stacking", "sorting"), help="Block Stacking or Object Sorting")
     parser.add_argument("--seed", type=int, default=0, help="the task (unless --ntp) and the scene")
     parser.add_argument("--out", required=True, help="directory to write the demonstration to")
     parser.add_argument("--images", action="store_true", help="render a PNG per state and a GIF")
     parser.add_argument(
         "--count", type=int, default=1, help="demonstrations, seeds SEED, SEED+1, ... (default 1)"
     )
-    parser.add_argument(
-        "--size", default="320x240", help="image size WIDTHxHEIGHT (default 320x240)"
-    )
-    parser.add_argument(
-        "--noise", type=float, default=0.0, help="placement noise, std. dev. in metres"
-    )
+    parser.add_argument("--size", default="320x240", help="image size WIDTHxHEIGHT (default 320x240)")
+    parser.add_argument("--noise", type=float, default=0.0, help="placement noise, std. dev. in metres")
     parser.add_argument("--search", default="astar", help="search of the planner (default astar)")
     parser.add_argument("--heuristic", default="lmcut", help="its heuristic (default lmcut)")
     stacking = parser.add_argument_group("stacking")
@@ -40,9 +34,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     stacking.add_argument(
         "--ntp", metavar="FILE", help="take the task from an NTP task file (stack_2000.json)"
     )
-    stacking.add_argument(
-        "--task", type=int, help="index of the task in --ntp (default: seed mod count)"
-    )
+    stacking.add_argument("--task", type=int, help="index of the task in --ntp (default: seed mod count)")
     sorting = parser.add_argument_group("sorting")
     sorting.add_argument("--items", type=int, default=8, help="number of items (default 8)")
     sorting.add_argument(

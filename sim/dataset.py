@@ -61,9 +61,7 @@ class Dataset:
         path = Path(path)
         for demo in self.demos:
             if demo.domain != self.domain or demo.states.shape[1] != len(self.labels):
-                raise ValueError(
-                    f"demonstration of {demo.task.get('name')} does not fit the dataset"
-                )
+                raise ValueError(f"demonstration of {demo.task.get('name')} does not fit the dataset")
         lengths = [len(d.states) for d in self.demos]
         starts = np.zeros(len(self.demos) + 1, dtype=np.int64)
         np.cumsum(lengths, out=starts[1:])

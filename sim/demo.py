@@ -94,9 +94,7 @@ def record(
             outcome = env.execute(action)
             seconds["execute"] += time.perf_counter() - start
             if not outcome.succeeded:  # the plan was made for this scene: a bug if it happens
-                raise DemoError(
-                    f"{action} failed in the scene it was planned for: {outcome.reason}"
-                )
+                raise DemoError(f"{action} failed in the scene it was planned for: {outcome.reason}")
             actions.append(outcome.action)
             snapshot(outcome.state, outcome.symbols)
             if outcome.symbols != env.schemas.instantiate(action).successor(before):

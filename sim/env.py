@@ -85,11 +85,13 @@ class TabletopEnv(ABC):
         physics: Physics = DEFAULT_PHYSICS,
         placement_noise: float = 0.0,
         image_size: tuple[int, int] = (320, 240),
+        shadows: bool = True,
     ) -> None:
         """``placement_noise``: the standard deviation (m) of an x-y error on every placement."""
         self.world = World(physics)
         self.placement_noise = placement_noise
         self.image_size = image_size
+        self.shadows = shadows
         self.rng = np.random.default_rng(0)
         self.task: Any = None
         self.bodies: dict[str, int] = {}
@@ -165,9 +167,7 @@ class TabletopEnv(ABC):
         before = self.symbols()
         unmet = ground.unmet(before)
         if unmet:
-            return Outcome(
-                ground.text, False, "precondition false: " + " ".join(unmet), self.state(), before
-            )
+            return Outcome(ground.text, False, "precondition false: " + " ".join(unmet), self.state(), before)
         name, args = symbolic.split_atom(ground.text)
         self._skill(name, args)
         return Outcome(ground.text, True, "", self.state(), self.symbols())
@@ -175,7 +175,7 @@ class TabletopEnv(ABC):
     def render(self, width: int | None = None, height: int | None = None) -> np.ndarray:
         """An RGB picture (height, width, 3) uint8 from the environment's fixed camera."""
         w, h = self.image_size
-        return self.world.image(self.camera, width or w, height or h)
+        return self.world.image(self.camera, width or w, height or h, self.shadows)
 
     def problem(self, name: str = "sim") -> Problem:
         """The planning problem from the scene's atoms to the task's goal."""
@@ -201,9 +201,7 @@ class TabletopEnv(ABC):
         self.world.attach(body, grip_above)
         self.held = name
         position, orientation = self.world.pose(body)
-        position[2] = max(
-            TABLE_TOP + self.carry_height, position[2] + 0.05
-        )  # up, even off a tall tower
+        position[2] = max(TABLE_TOP + self.carry_height, position[2] + 0.05)  # up, even off a tall tower
         self.world.carry(position, orientation)
         self.world.settle(self._movable_bodies())
 

@@ -37,10 +37,7 @@ def lowest_points(poses: np.ndarray, support_points: Sequence[np.ndarray]) -> np
     """The height of each body's lowest support point, given its pose rows (x, y, z, quaternion)."""
     rotations = rotation_matrices(poses[:, 3:7])
     return np.array(
-        [
-            poses[i, 2] + float(np.min(points @ rotations[i][2]))
-            for i, points in enumerate(support_points)
-        ]
+        [poses[i, 2] + float(np.min(points @ rotations[i][2])) for i, points in enumerate(support_points)]
     )
 
 
@@ -76,9 +73,7 @@ def stacking_atoms(
 
 def box_corners(half_extents: Sequence[float]) -> np.ndarray:
     hx, hy, hz = half_extents
-    return np.array(
-        [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
-    )
+    return np.array([(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
 
 
 def sorting_atoms(
@@ -108,11 +103,7 @@ def sorting_atoms(
         inside = False
         for c, container in enumerate(containers):
             local = rotations[c].T @ (item_poses[i, :3] - container_poses[c, :3])
-            if (
-                abs(local[0]) < inner_half
-                and abs(local[1]) < inner_half
-                and floor_top < local[2] < rim
-            ):
+            if abs(local[0]) < inner_half and abs(local[1]) < inner_half and floor_top < local[2] < rim:
                 atoms.add(f"(in {item} {container})")
                 inside = True
         if not inside and abs(bottoms[i] - table_top) <= TOUCH_TOLERANCE:

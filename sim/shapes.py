@@ -40,9 +40,7 @@ class Box:
     def build(self, client: int, rgba: Rgba) -> tuple[int, int]:
         he = list(self.half_extents)
         collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=he, physicsClientId=client)
-        visual = p.createVisualShape(
-            p.GEOM_BOX, halfExtents=he, rgbaColor=rgba, physicsClientId=client
-        )
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=he, rgbaColor=rgba, physicsClientId=client)
         return collision, visual
 
 

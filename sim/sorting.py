@@ -44,9 +44,7 @@ BIN = Bin(inner=0.15, wall_height=0.035)
 CONTAINER_SPOTS = np.array([(x, 0.2) for x in (-0.3, -0.1, 0.1, 0.3)])
 SLOT_SPACING = 0.048
 SLOTS = np.array([(x, y) for y in (-1, 0, 1) for x in (-1, 0, 1)], dtype=float) * SLOT_SPACING
-TABLE_SPOTS = np.array(
-    [(x, y) for y in (-0.3, -0.2, -0.1, 0.0) for x in np.arange(-0.35, 0.36, 0.1)]
-)
+TABLE_SPOTS = np.array([(x, y) for y in (-0.3, -0.2, -0.1, 0.0) for x in np.arange(-0.35, 0.36, 0.1)])
 TABLE_JITTER = 0.02
 
 
@@ -104,9 +102,7 @@ class ObjectSortingEnv(TabletopEnv):
 
     def _build(self, task: SortingTask, *, preplaced: int = 0) -> None:
         if len(task.categories) != len(self.item_names):
-            raise ValueError(
-                f"the task has {len(task.categories)} items, the scene {len(self.item_names)}"
-            )
+            raise ValueError(f"the task has {len(task.categories)} items, the scene {len(self.item_names)}")
         self.world.add_slab((2.0, 2.0, 0.01), 0.0, (0.82, 0.82, 0.84, 1.0))
         self.world.add_slab((0.5, 0.4, 0.025), TABLE_TOP, (0.62, 0.47, 0.33, 1.0))
         spots = CONTAINER_SPOTS[self.rng.permutation(len(CONTAINERS))]
@@ -128,17 +124,13 @@ class ObjectSortingEnv(TabletopEnv):
                 slot = SLOTS[slot_order[filled[container]]]
                 filled[container] += 1
                 position = (*(base[:2] + slot), TABLE_TOP + BIN.floor_top + shape.half_height)
-            self.bodies[item] = self.world.add_body(
-                shape, ITEM_COLOURS[category], position, mass=0.05
-            )
+            self.bodies[item] = self.world.add_body(shape, ITEM_COLOURS[category], position, mass=0.05)
 
     def _initial_containers(self, task: SortingTask, preplaced: int) -> dict[str, str]:
         """Which items start in which container: ``preplaced`` random items in random
         containers, never so many that a container could overflow before the goal is reached."""
         if not 0 <= preplaced <= len(self.item_names):
-            raise ValueError(
-                f"preplaced must be between 0 and {len(self.item_names)}, got {preplaced}"
-            )
+            raise ValueError(f"preplaced must be between 0 and {len(self.item_names)}, got {preplaced}")
         load = {c: 0 for c in CONTAINERS}  # the items that will have to be in c at the end
         for index in range(len(self.item_names)):
             load[CONTAINERS[task.target(index)]] += 1

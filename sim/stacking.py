@@ -47,9 +47,7 @@ class BlockStackingEnv(TabletopEnv):
     domain_name = "blocksworld"
     camera = Camera(eye=(0.0, -0.78, 1.22), target=(0.0, 0.02, 0.76), fov=45.0)
 
-    def __init__(
-        self, blocks: int = 8, *, cube_size: float = 0.05, max_height: int = 4, **options: Any
-    ):
+    def __init__(self, blocks: int = 8, *, cube_size: float = 0.05, max_height: int = 4, **options: Any):
         self.names = block_names(blocks)
         self.cube_size = cube_size
         self.max_height = max_height
@@ -130,9 +128,7 @@ class BlockStackingEnv(TabletopEnv):
             self._stack_on(args[1])
         elif action == "put-down":
             spot = self._free_spot(self.grid, self.cube.footprint_radius, GRID_JITTER)
-            self._release_at(
-                np.array([*spot, TABLE_TOP + self.cube_size / 2]), (0.0, 0.0, 0.0, 1.0)
-            )
+            self._release_at(np.array([*spot, TABLE_TOP + self.cube_size / 2]), (0.0, 0.0, 0.0, 1.0))
         else:
             raise AssertionError(f"blocksworld action without a skill: {action}")
 

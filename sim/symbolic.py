@@ -132,8 +132,7 @@ class ActionSchemas:
         atoms = []
         for predicate in self.domain.predicates:
             choices = [
-                sorted({o for t in param.types for o in by_type.get(t, [])})
-                for param in predicate.params
+                sorted({o for t in param.types for o in by_type.get(t, [])}) for param in predicate.params
             ]
             atoms += [atom_text(predicate.name, combo) for combo in product(*choices)]
         return tuple(sorted(atoms))
@@ -168,15 +167,12 @@ def _collect_condition(
             (pos if positive else neg).add(atom_text(predicate, args))
     else:
         raise UnsupportedFeature(
-            "the simulator executes STRIPS actions only; this precondition uses "
-            + type(condition).__name__,
+            "the simulator executes STRIPS actions only; this precondition uses " + type(condition).__name__,
             condition.location,
         )
 
 
-def _collect_effect(
-    effect: s.Effect, binding: Mapping[str, str], add: set[str], delete: set[str]
-) -> None:
+def _collect_effect(effect: s.Effect, binding: Mapping[str, str], add: set[str], delete: set[str]) -> None:
     if isinstance(effect, s.AndEffect):
         for part in effect.effects:
             _collect_effect(part, binding, add, delete)

@@ -107,9 +107,7 @@ def load_ntp_tasks(path: str | Path) -> list[StackingTask]:
         ) from None
     entries = spec.get("tasks") if isinstance(spec, dict) else None
     if not isinstance(entries, list):
-        raise InputError(
-            f"{path}: expected an object with a 'tasks' list (an NTP task specification)"
-        )
+        raise InputError(f"{path}: expected an object with a 'tasks' list (an NTP task specification)")
     blocks = _scene_objects(spec, path)
     tasks = []
     for index, entry in enumerate(entries):
@@ -181,14 +179,10 @@ class SortingTask:
         return self.mapping[self.categories[item]]
 
     def goal(self) -> frozenset[str]:
-        return frozenset(
-            f"(in item_{i} container_{self.target(i)})" for i in range(len(self.categories))
-        )
+        return frozenset(f"(in item_{i} container_{self.target(i)})" for i in range(len(self.categories)))
 
 
-def generate_sorting_task(
-    rng: np.random.Generator, items: int = 8, name: str = "generated"
-) -> SortingTask:
+def generate_sorting_task(rng: np.random.Generator, items: int = 8, name: str = "generated") -> SortingTask:
     """Categories drawn so that every category appears (when there are at least four items),
     the rest uniformly; a random one-to-one mapping of categories to containers."""
     k = len(CATEGORIES)
@@ -196,6 +190,4 @@ def generate_sorting_task(
     categories = base + list(rng.integers(0, k, size=items - len(base)))
     order = rng.permutation(items)
     mapping = rng.permutation(k)
-    return SortingTask(
-        name, tuple(int(categories[i]) for i in order), tuple(int(m) for m in mapping)
-    )
+    return SortingTask(name, tuple(int(categories[i]) for i in order), tuple(int(m) for m in mapping))

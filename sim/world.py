@@ -122,9 +122,7 @@ class World:
             physicsClientId=self.client,
         )
         body = p.createMultiBody(0, -1, visual, [0.0, 0.0, 2.0], physicsClientId=self.client)
-        p.changeVisualShape(
-            body, -1, rgbaColor=[0.25, 0.25, 0.28, 1.0], physicsClientId=self.client
-        )
+        p.changeVisualShape(body, -1, rgbaColor=[0.25, 0.25, 0.28, 1.0], physicsClientId=self.client)
         return body
 
     # --- poses --------------------------------------------------------------------------
@@ -137,21 +135,15 @@ class World:
         """Rows of x, y, z, qx, qy, qz, qw."""
         out = np.empty((len(bodies), 7))
         for row, body in enumerate(bodies):
-            position, orientation = p.getBasePositionAndOrientation(
-                body, physicsClientId=self.client
-            )
+            position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
             out[row, :3] = position
             out[row, 3:] = orientation
         return out
 
-    def place(
-        self, body: int, position: np.ndarray | tuple, orientation: np.ndarray | tuple
-    ) -> None:
+    def place(self, body: int, position: np.ndarray | tuple, orientation: np.ndarray | tuple) -> None:
         """Teleport a body and stop it."""
         c = self.client
-        p.resetBasePositionAndOrientation(
-            body, list(position), list(orientation), physicsClientId=c
-        )
+        p.resetBasePositionAndOrientation(body, list(position), list(orientation), physicsClientId=c)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
 
     def gripper_position(self) -> np.ndarray:
@@ -208,29 +200,24 @@ class World:
         physics = self.physics
         for body in bodies:
             linear, angular = p.getBaseVelocity(body, physicsClientId=self.client)
-            if (
-                max(map(abs, linear)) > physics.rest_linear
-                or max(map(abs, angular)) > physics.rest_angular
-            ):
+            if max(map(abs, linear)) > physics.rest_linear or max(map(abs, angular)) > physics.rest_angular:
                 return False
         return True
 
     # --- pictures -----------------------------------------------------------------------
 
-    def image(self, camera: Camera, width: int, height: int) -> np.ndarray:
+    def image(self, camera: Camera, width: int, height: int, shadows: bool = True) -> np.ndarray:
         """An RGB picture (height, width, 3) uint8 from the CPU renderer (no GPU, no display)."""
         c = self.client
         view = p.computeViewMatrix(camera.eye, camera.target, [0, 0, 1], physicsClientId=c)
-        projection = p.computeProjectionMatrixFOV(
-            camera.fov, width / height, 0.05, 5.0, physicsClientId=c
-        )
+        projection = p.computeProjectionMatrixFOV(camera.fov, width / height, 0.05, 5.0, physicsClientId=c)
         _, _, rgba, _, _ = p.getCameraImage(
             width,
             height,
             view,
             projection,
             lightDirection=[0.4, -0.6, 1.0],
-            shadow=1,
+            shadow=int(shadows),  # shadows show heights, and double the time
             renderer=p.ER_TINY_RENDERER,
             physicsClientId=c,
         )

@@ -85,9 +85,7 @@ def test_dataset_round_trip(tmp_path, stacking):
     loaded = Dataset.load(path)
     assert loaded.labels == dataset.labels and loaded.vocabulary == dataset.vocabulary
     for original, back in zip(demos, loaded.demos, strict=True):
-        assert back.actions == original.actions and back.task == json.loads(
-            json.dumps(original.task)
-        )
+        assert back.actions == original.actions and back.task == json.loads(json.dumps(original.task))
         assert np.array_equal(back.states, original.states)
         assert np.array_equal(back.truth, original.truth)
         assert np.array_equal(back.images, original.images)
@@ -140,9 +138,7 @@ def test_demo_command_writes_the_demo_its_frames_and_a_gif(domain, tmp_path, cap
 
 
 def test_demo_command_takes_an_ntp_task(tmp_path, capsys):
-    code, out, _ = run_cli(
-        ["stacking", "--ntp", str(SAMPLE), "--task", "3", "--out", str(tmp_path)], capsys
-    )
+    code, out, _ = run_cli(["stacking", "--ntp", str(SAMPLE), "--task", "3", "--out", str(tmp_path)], capsys)
     assert code == 0
     (demo,) = Dataset.load(tmp_path / "demo.npz").demos
     assert demo.task["name"] == "stack_3"

@@ -15,6 +15,11 @@ from sim.symbolic import ActionError
 from sim.tasks import StackingTask
 
 ACTIONS_PER_DOMAIN = 200
+BOTH_DOMAINS = pytest.mark.parametrize(
+    "make_env, options",
+    [(BlockStackingEnv, {"towers": True}), (ObjectSortingEnv, {"preplaced": 4})],
+    ids=["stacking", "sorting"],
+)
 RESET_EVERY = 25
 
 
@@ -26,9 +31,7 @@ def full_task(env):
 def observed(env, task):
     """The scene's atoms as a state of the planner's task."""
     atoms = env.symbols()
-    assert atoms <= task.atom_index.keys(), (
-        f"atoms outside the task: {atoms - task.atom_index.keys()}"
-    )
+    assert atoms <= task.atom_index.keys(), f"atoms outside the task: {atoms - task.atom_index.keys()}"
     return task.derive(task.atom_index[a] for a in atoms)
 
 
@@ -135,14 +138,7 @@ def test_initial_towers_stand_and_are_what_the_symbols_say():
             assert len(on) + len(ontable) == len(env.names)  # every cube rests on exactly one thing
 
 
-@pytest.mark.parametrize(
-    "make_env, options",
-    [
-        (BlockStackingEnv, {"towers": True}),
-        (ObjectSortingEnv, {"preplaced": 3}),
-    ],
-    ids=["stacking", "sorting"],
-)
+@BOTH_DOMAINS
 def test_same_seed_same_states_in_two_environments_of_one_process(make_env, options):
     first, second = make_env(), make_env()
     try:
@@ -170,14 +166,7 @@ def test_different_seeds_give_different_scenes():
         assert not np.array_equal(env.reset(seed=1), env.reset(seed=2))
 
 
-@pytest.mark.parametrize(
-    "make_env, options",
-    [
-        (BlockStackingEnv, {"towers": True}),
-        (ObjectSortingEnv, {"preplaced": 4}),
-    ],
-    ids=["stacking", "sorting"],
-)
+@BOTH_DOMAINS
 def test_an_action_whose_precondition_is_false_changes_nothing(make_env, options):
     with make_env() as env:
         failures = 0

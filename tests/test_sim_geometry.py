@@ -117,9 +117,7 @@ def sorting(items_xyz, held=None, container_yaw=0.0):
     items = [f"i{k}" for k in range(len(items_xyz))]
     poses = np.array([(*xyz, *UP) for xyz in items_xyz])
     points = [box_corners((0.02, 0.02, 0.02))] * len(items)
-    return sorting_atoms(
-        items, poses, points, containers, container_poses, 0.075, 0.01, 0.045, held, TABLE
-    )
+    return sorting_atoms(items, poses, points, containers, container_poses, 0.075, 0.01, 0.045, held, TABLE)
 
 
 def test_items_in_containers_on_the_table_and_held():

@@ -137,9 +137,7 @@ def test_sorting_tasks_use_every_category_and_map_categories_one_to_one():
         assert sorted(set(task.categories)) == [0, 1, 2, 3]
         assert sorted(task.mapping) == [0, 1, 2, 3]
         assert task.goal() == {f"(in item_{i} container_{task.target(i)})" for i in range(8)}
-    assert generate_sorting_task(np.random.default_rng(9)) == generate_sorting_task(
-        np.random.default_rng(9)
-    )
+    assert generate_sorting_task(np.random.default_rng(9)) == generate_sorting_task(np.random.default_rng(9))
 
 
 def test_ntp_shape_table_is_a_distribution_over_eight_cubes():

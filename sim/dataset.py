@@ -55,7 +55,7 @@ class Dataset:
     @classmethod
     def of(cls, env: TabletopEnv, demos: Sequence[Demonstration]) -> Dataset:
         """Demonstrations recorded in ``env``, with its state labels and atom vocabulary."""
-        return cls(env.domain_name, env.layout.labels(), env.schemas.vocabulary(), tuple(demos))
+        return cls(env.domain_name, env.layout.labels(), env.domain.vocabulary(), tuple(demos))
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)

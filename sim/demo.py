@@ -64,7 +64,7 @@ def record(
 ) -> Demonstration:
     """Reset ``env`` to ``task`` (drawn from ``seed`` when None) and demonstrate it."""
     seconds = {"plan": 0.0, "execute": 0.0, "render": 0.0}
-    vocabulary = env.schemas.vocabulary()
+    vocabulary = env.domain.vocabulary()
     column = {atom: j for j, atom in enumerate(vocabulary)}
     states: list[np.ndarray] = []
     truth: list[np.ndarray] = []
@@ -97,7 +97,7 @@ def record(
                 raise DemoError(f"{action} failed in the scene it was planned for: {outcome.reason}")
             actions.append(outcome.action)
             snapshot(outcome.state, outcome.symbols)
-            if outcome.symbols != env.schemas.instantiate(action).successor(before):
+            if outcome.symbols != env.domain.successor(action, before):
                 break  # the scene diverged from the plan's prediction: plan again
     return Demonstration(
         domain=env.domain_name,

@@ -96,7 +96,7 @@ class TabletopEnv(ABC):
         self.task: Any = None
         self.bodies: dict[str, int] = {}
         self.held: str | None = None
-        self.schemas = symbolic.ActionSchemas(symbolic.load_domain(self.domain_name), self.objects)
+        self.domain = symbolic.SceneDomain(symbolic.load_domain(self.domain_name), self.objects)
         self.layout = StateLayout(tuple(self.objects))
 
     # --- what a subclass defines ----------------------------------------------------------
@@ -163,14 +163,14 @@ class TabletopEnv(ABC):
         over this scene's objects; returns a failed outcome, with nothing changed, when the
         action's precondition is false in the scene.
         """
-        ground = self.schemas.instantiate(action)
+        name, args = self.domain.parse(action)
+        text = symbolic.atom_text(name, args)
         before = self.symbols()
-        unmet = ground.unmet(before)
+        unmet = self.domain.unmet(text, before)
         if unmet:
-            return Outcome(ground.text, False, "precondition false: " + " ".join(unmet), self.state(), before)
-        name, args = symbolic.split_atom(ground.text)
+            return Outcome(text, False, "precondition false: " + " ".join(unmet), self.state(), before)
         self._skill(name, args)
-        return Outcome(ground.text, True, "", self.state(), self.symbols())
+        return Outcome(text, True, "", self.state(), self.symbols())
 
     def render(self, width: int | None = None, height: int | None = None) -> np.ndarray:
         """An RGB picture (height, width, 3) uint8 from the environment's fixed camera."""

@@ -1,22 +1,20 @@
 """The PDDL side of a simulated scene: action strings, their preconditions, atom vocabularies.
 
 A skill runs only when the action's precondition holds in the atoms the geometry reads off
-the scene; the precondition comes from the lifted action of the domain file, instantiated
-with the action string's arguments, so the simulator and the planner cannot disagree
-about what an action requires.  The domains of the simulator are STRIPS with typing
-(conjunctions of literals); anything richer is reported as unsupported.
+the scene; the precondition is the domain file's, evaluated on the lifted semantics the plan
+validator uses, so the simulator and the planner cannot disagree about what an action
+requires.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 from functools import cache
 from itertools import product
 from pathlib import Path
 
-from probplan.errors import UnsupportedFeature
 from probplan.pddl import syntax as s
+from probplan.validate import LiftedWorld
 
 DOMAINS = Path(__file__).resolve().parent.parent / "domains"
 
@@ -52,72 +50,53 @@ def split_atom(text: str) -> tuple[str, tuple[str, ...]]:
     return words[0], tuple(words[1:])
 
 
-@dataclass(frozen=True)
-class GroundAction:
-    text: str
-    pre_pos: frozenset[str]
-    pre_neg: frozenset[str]
-    add: frozenset[str]
-    delete: frozenset[str]
+class SceneDomain:
+    """A domain's actions and atoms over one scene's typed objects.
 
-    def unmet(self, atoms: frozenset[str]) -> list[str]:
-        """The precondition literals ``atoms`` falsify, as text (``(not (p x))`` if negated)."""
-        missing = sorted(self.pre_pos - atoms)
-        missing += [f"(not {a})" for a in sorted(self.pre_neg & atoms)]
-        return missing
-
-    def successor(self, atoms: frozenset[str]) -> frozenset[str]:
-        """STRIPS progression: delete first, then add."""
-        return (atoms - self.delete) | self.add
-
-
-class ActionSchemas:
-    """The lifted actions of a domain, instantiated on demand for one set of typed objects."""
+    The semantics are the lifted ones of :class:`probplan.validate.LiftedWorld` (the plan
+    validator's, on the parsed domain), so any PDDL the validator reads works here.
+    Atoms are strings as the geometry writes them, ``"(on cube_1 cube_0)"``.
+    """
 
     def __init__(self, domain: s.Domain, objects: Mapping[str, str]) -> None:
         self.domain = domain
         self.objects = dict(objects)
-        self._actions = {a.name: a for a in domain.actions}
-        self._parents = {t.name: t.parents for t in domain.types}
-        self._cache: dict[str, GroundAction] = {}
+        self.world = LiftedWorld(domain, problem("scene", domain.name, objects, (), ()))
 
-    def instantiate(self, text: str) -> GroundAction:
+    def parse(self, text: str) -> tuple[str, tuple[str, ...]]:
+        """An action string's name and arguments, checked against the domain and the objects."""
         name, args = split_atom(text)
-        key = atom_text(name, args)
-        if key not in self._cache:
-            self._cache[key] = self._instantiate(name, args)
-        return self._cache[key]
-
-    def _instantiate(self, name: str, args: tuple[str, ...]) -> GroundAction:
-        action = self._actions.get(name)
+        action = self.world.actions.get(name)
         if action is None:
-            known = ", ".join(sorted(self._actions))
+            known = ", ".join(sorted(self.world.actions))
             raise ActionError(f"domain {self.domain.name} has no action {name!r} (it has {known})")
         if len(args) != len(action.params):
             raise ActionError(f"{name} takes {len(action.params)} arguments, got {len(args)}")
-        for param, arg in zip(action.params, args, strict=True):
+        for param, arg in zip(action.params, args):
             if arg not in self.objects:
-                raise ActionError(f"unknown object {arg!r} in ({name} {' '.join(args)})")
-            if not any(is_subtype(self.objects[arg], t, self._parents) for t in param.types):
+                raise ActionError(f"unknown object {arg!r} in {atom_text(name, args)}")
+            if arg not in self.world.members(param.types):
                 raise ActionError(
                     f"{arg} is a {self.objects[arg]}, but {name} wants a "
-                    f"{' or '.join(param.types)} "
-                    f"for {param.name}"
+                    f"{' or '.join(param.types)} for {param.name}"
                 )
-        binding = {param.name: arg for param, arg in zip(action.params, args, strict=True)}
-        pre_pos: set[str] = set()
-        pre_neg: set[str] = set()
-        _collect_condition(action.precondition, binding, True, pre_pos, pre_neg)
-        add: set[str] = set()
-        delete: set[str] = set()
-        _collect_effect(action.effect, binding, add, delete)
-        return GroundAction(
-            atom_text(name, args),
-            frozenset(pre_pos),
-            frozenset(pre_neg),
-            frozenset(add),
-            frozenset(delete),
-        )
+        return name, args
+
+    def unmet(self, text: str, atoms: frozenset[str]) -> list[str]:
+        """The conjuncts of the action's precondition that ``atoms`` falsify, as ground PDDL."""
+        name, args = self.parse(text)
+        action = self.world.actions[name]
+        env = dict(zip((p.name for p in action.params), args))
+        state = self.world.with_derived({split_atom(a) for a in atoms})
+        pre = action.precondition
+        conjuncts = pre.args if isinstance(pre, s.And) else (pre,)
+        return [self.world.unmet(c, env, state) for c in conjuncts if not self.world.holds(c, env, state)]
+
+    def successor(self, text: str, atoms: frozenset[str]) -> frozenset[str] | None:
+        """The atoms after the action as the domain predicts them; None if it is inapplicable."""
+        name, args = self.parse(text)
+        after = self.world.step(name, args, {split_atom(a) for a in atoms})
+        return None if after is None else frozenset(atom_text(p, a) for p, a in after[0])
 
     def vocabulary(self) -> tuple[str, ...]:
         """Every ground atom of the domain's predicates over the objects, types respected, sorted.
@@ -125,65 +104,12 @@ class ActionSchemas:
         Atoms with repeated arguments such as ``(on a a)`` are included: the geometry never
         makes them true, and a fixed vocabulary is simpler for learners than a filtered one.
         """
-        by_type = {
-            t: [o for o, ot in self.objects.items() if is_subtype(ot, t, self._parents)]
-            for t in {t for p in self.domain.predicates for q in p.params for t in q.types}
-        }
-        atoms = []
-        for predicate in self.domain.predicates:
-            choices = [
-                sorted({o for t in param.types for o in by_type.get(t, [])}) for param in predicate.params
-            ]
-            atoms += [atom_text(predicate.name, combo) for combo in product(*choices)]
-        return tuple(sorted(atoms))
-
-
-def is_subtype(child: str, ancestor: str, parents: Mapping[str, tuple[str, ...]]) -> bool:
-    if ancestor == s.OBJECT_TYPE or child == ancestor:
-        return True
-    return any(is_subtype(parent, ancestor, parents) for parent in parents.get(child, ()))
-
-
-def _ground(atom: s.Atom, binding: Mapping[str, str]) -> tuple[str, tuple[str, ...]]:
-    args = tuple(binding.get(t.name, t.name) for t in atom.args)  # "?x" never names an object
-    return atom.predicate, args
-
-
-def _collect_condition(
-    condition: s.Condition, binding: Mapping[str, str], positive: bool, pos: set[str], neg: set[str]
-) -> None:
-    if isinstance(condition, s.And) and positive:
-        for part in condition.args:
-            _collect_condition(part, binding, True, pos, neg)
-    elif isinstance(condition, s.Not):
-        _collect_condition(condition.arg, binding, not positive, pos, neg)
-    elif isinstance(condition, s.Atom):
-        predicate, args = _ground(condition, binding)
-        if predicate == s.EQUALITY:
-            holds = args[0] == args[1]
-            if holds != positive:  # a precondition that can never hold in any scene
-                pos.add(atom_text(predicate, args))
-        else:
-            (pos if positive else neg).add(atom_text(predicate, args))
-    else:
-        raise UnsupportedFeature(
-            "the simulator executes STRIPS actions only; this precondition uses " + type(condition).__name__,
-            condition.location,
-        )
-
-
-def _collect_effect(effect: s.Effect, binding: Mapping[str, str], add: set[str], delete: set[str]) -> None:
-    if isinstance(effect, s.AndEffect):
-        for part in effect.effects:
-            _collect_effect(part, binding, add, delete)
-    elif isinstance(effect, s.AddEffect):
-        add.add(atom_text(*_ground(effect.atom, binding)))
-    elif isinstance(effect, s.DeleteEffect):
-        delete.add(atom_text(*_ground(effect.atom, binding)))
-    elif not isinstance(effect, s.IncreaseCost):
-        raise UnsupportedFeature(
-            f"the simulator executes STRIPS actions only; this effect uses {type(effect).__name__}",
-            effect.location,
+        return tuple(
+            sorted(
+                atom_text(predicate.name, combo)
+                for predicate in self.domain.predicates
+                for combo in product(*(self.world.members(q.types) for q in predicate.params))
+            )
         )
 
 

@@ -33,14 +33,14 @@ def sorting():
 
 def check_demo_is_consistent(env, demo):
     """Each recorded state's truth is what the domain predicts from the one before."""
-    vocabulary = env.schemas.vocabulary()
+    vocabulary = env.domain.vocabulary()
     assert demo.reached_goal
     assert len(demo.states) == len(demo.truth) == len(demo.actions) + 1
     assert demo.states.shape[1] == env.layout.size
     assert set(demo.task["goal"]) <= demo.atoms(len(demo.actions), vocabulary)
     for t, action in enumerate(demo.actions):
         before, after = demo.atoms(t, vocabulary), demo.atoms(t + 1, vocabulary)
-        assert env.schemas.instantiate(action).successor(before) == after, (t, action)
+        assert env.domain.successor(action, before) == after, (t, action)
 
 
 def test_every_sampled_ntp_task_is_demonstrated(stacking):
@@ -64,7 +64,7 @@ def test_sorting_demonstrations_take_items_out_of_wrong_containers(sorting):
         demo = record(sorting, seed=seed, preplaced=5)
         check_demo_is_consistent(sorting, demo)
         seen_wrong |= any(a.startswith("(pick-from-container") for a in demo.actions)
-        first = demo.atoms(0, sorting.schemas.vocabulary())
+        first = demo.atoms(0, sorting.domain.vocabulary())
         assert sum(a.startswith("(in ") for a in first) == 5
     assert seen_wrong
 
@@ -80,7 +80,7 @@ def test_recording_is_deterministic(stacking):
 
 def test_dataset_round_trip(tmp_path, stacking):
     demos = (record(stacking, seed=1, images=True), record(stacking, seed=2, images=True))
-    dataset = Dataset("blocksworld", stacking.layout.labels(), stacking.schemas.vocabulary(), demos)
+    dataset = Dataset("blocksworld", stacking.layout.labels(), stacking.domain.vocabulary(), demos)
     path = dataset.save(tmp_path / "set.npz")
     loaded = Dataset.load(path)
     assert loaded.labels == dataset.labels and loaded.vocabulary == dataset.vocabulary

@@ -195,7 +195,7 @@ def test_failure_reason_names_the_false_literals():
         build(env, ["(pick-up cube_1)", "(stack cube_1 cube_0)"])
         outcome = env.execute("(unstack cube_0 cube_1)")
         assert not outcome.succeeded
-        assert outcome.reason == "precondition false: (clear cube_0) (on cube_0 cube_1)"
+        assert outcome.reason == "precondition false: (on cube_0 cube_1) (clear cube_0)"  # domain order
 
 
 @pytest.mark.parametrize(

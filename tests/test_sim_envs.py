@@ -74,11 +74,12 @@ def random_walk_agreement(env, reset_options, seed):
     ],
     ids=["stacking", "sorting"],
 )
-def test_geometry_agrees_with_the_planners_prediction_after_random_actions(make_env, reset_options):
-    with make_env() as env:
+@pytest.mark.parametrize("noise", [0.0, 0.005], ids=["exact", "noise-5mm"])
+def test_geometry_agrees_with_the_planners_prediction_after_random_actions(make_env, reset_options, noise):
+    with make_env(placement_noise=noise) as env:
         agreed, mismatches = random_walk_agreement(env, reset_options, seed=7)
     total = agreed + len(mismatches)
-    print(f"{env.domain_name}: {agreed}/{total} actions as predicted; mismatches: {mismatches}")
+    print(f"{env.domain_name}, noise {noise}: {agreed}/{total} as predicted; mismatches: {mismatches}")
     assert total == ACTIONS_PER_DOMAIN
     assert agreed >= 0.99 * total, mismatches
 

@@ -15,18 +15,20 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from probplan.commands.report import StageTimes
 from probplan.ground import GroundingStatistics
 from probplan.ground import ground as _ground
 from probplan.pddl import syntax as ast
 from probplan.pddl.parser import load_domain, load_problem
-from probplan.pddl.plan import PlanStep, parse_plan
 from probplan.task import Task
-from probplan.validate import Validation
-from probplan.validate import validate as _validate
 
-__all__ = ["load", "ground", "load_task", "load_plan", "validate", "Task", "Validation"]
+if TYPE_CHECKING:  # the validator and plan files load when first used: start-up counts
+    from probplan.pddl.plan import PlanStep
+    from probplan.validate import Validation
+
+__all__ = ["load", "ground", "load_task", "load_plan", "validate", "Task"]
 
 
 def load(domain_path: str | Path, problem_path: str | Path) -> tuple[ast.Domain, ast.Problem]:
@@ -57,8 +59,22 @@ def load_task(
     prune_irrelevant: bool = True,
     statistics: GroundingStatistics | None = None,
 ) -> Task:
-    """Parse and ground in one call, timing the ``parse`` and ``ground`` stages."""
+    """Parse and ground in one call, timing the ``parse`` and ``ground`` stages.
+
+    A ``.json`` problem is a probabilistic one (docs/belief.md): it is grounded from its
+    possibly-true atoms, with the uncertain ones kept.
+    """
     times = times or StageTimes()
+    if str(problem_path).lower().endswith(".json"):
+        from probplan.jsonproblem import ground_json_problem, load_json_problem
+
+        with times.stage("parse"):
+            domain = load_domain(domain_path)
+            probabilistic = load_json_problem(problem_path, domain)
+        with times.stage("ground"):
+            return ground_json_problem(
+                domain, probabilistic, prune_irrelevant=prune_irrelevant
+            ).task
     with times.stage("parse"):
         domain, problem = load(domain_path, problem_path)
     with times.stage("ground"):
@@ -68,12 +84,16 @@ def load_task(
 def load_plan(path: str | Path) -> tuple[PlanStep, ...]:
     """Read a plan file: one ``(action arg ...)`` per line, ``;`` comments."""
     from probplan.pddl.parser import read_source
+    from probplan.pddl.plan import parse_plan
 
     return parse_plan(read_source(path), str(path))
 
 
 def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable) -> Validation:
     """Check a plan (steps with ``name`` and ``args``, or plan lines as strings)."""
+    from probplan.pddl.plan import parse_plan
+    from probplan.validate import validate as _validate
+
     steps = [parse_plan(step, "<plan>")[0] if isinstance(step, str) else step for step in plan]
     return _validate(domain, problem, steps)
 

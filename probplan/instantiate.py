@@ -239,7 +239,7 @@ class Instantiator:
                 )
                 external = binding[: schema.num_external]
                 name = prefix + " ".join(external) + ")" if external else f"({schema.name})"
-                cost = self._cost(schema.cost, schema.variables, binding)
+                cost = self._cost(schema, binding)
                 for pos, neg in clauses:
                     action = simplified_action(name, pos, neg, add, delete, conditional, cost)
                     if action is not None:
@@ -261,16 +261,21 @@ class Instantiator:
                 (dels if literal.negated else adds)[atom] = None
         return [(pos, neg, list(adds), list(dels)) for (pos, neg), (adds, dels) in grouped.items()]
 
-    def _cost(self, cost, variables: tuple[str, ...], binding) -> int:
-        if isinstance(cost, int):
-            return cost
-        name, args = cost
-        env = dict(zip(variables, binding))
+    def _cost(self, schema: nz.ActionSchema, binding) -> int:
+        if isinstance(schema.cost, int):
+            return schema.cost
+        name, args = schema.cost
+        env = dict(zip(schema.variables, binding))
         ground_args = tuple(env[a] if a[0] == "?" else a for a in args)
         value = self.normal.function_values.get((name, ground_args))
         if value is None:
             text = "(" + " ".join((name, *ground_args)) + ")"
-            raise InputError(f"the cost {text} of an action has no value in the problem's :init")
+            action = "(" + " ".join((schema.name, *binding[: schema.num_external])) + ")"
+            raise InputError(
+                f"the cost {text} of action {action} has no value in the problem's :init "
+                f"(expected a fact (= {text} N))",
+                schema.location,
+            )
         return value
 
     # --- compiled fast paths ------------------------------------------------------------

@@ -120,6 +120,7 @@ class AxiomSchema:
     variables: tuple[str, ...]  # head variables, then the body's lifted existentials
     body: Formula
     relaxed: tuple[Rule, ...]
+    location: object = field(default=None, compare=False)
 
 
 @dataclass(frozen=True)
@@ -541,6 +542,7 @@ def _axiom(
         variables=(*names, *extra),
         body=full,
         relaxed=tuple(relaxed_clauses(full, static)),
+        location=derived.location,
     )
 
 
@@ -575,8 +577,11 @@ def _stratify(axioms: list[AxiomSchema], derived: frozenset[str]) -> dict[str, i
                 changed = True
         if not changed:
             return stratum
-    cyclic = sorted(h for h, b, n in depends if n and stratum[h] > len(derived))
+    cyclic = sorted({h for h, _, _ in depends if stratum[h] > len(derived)})
+    where = next((ax.location for ax in axioms if ax.head.predicate in cyclic), None)
     raise InputError(
-        "derived predicates are not stratifiable: "
-        f"{', '.join(cyclic) or 'a cycle'} depend negatively on themselves"
+        f"the derived predicates {', '.join(cyclic)} are not stratifiable: they depend on "
+        "their own negation through a cycle of definitions (expected negation only of "
+        "predicates that do not depend on the negating one)",
+        where,  # type: ignore[arg-type]
     )

@@ -2,6 +2,7 @@
 
     python benchmarks/belief.py [--sizes 8 16 32 64] [--repeat 3] [--seed 1]
     python benchmarks/belief.py --exact            # exact 2^n marginalisation, small tasks
+    python benchmarks/belief.py --order            # wrong-order stacks per search algorithm
     python benchmarks/belief.py --write-domains    # regenerate the domains' noisy .json files
 
 Noisy beliefs imitate a Symbol Grounding Network: every ground atom gets a probability, true
@@ -294,13 +295,154 @@ def table(sizes: list[int], repeat: int, seed: int) -> None:
             )
 
 
+# --- plan quality: stacking order -------------------------------------------------------
+
+
+def wrong_order_stacks(plan_names: list[str], goal: list[list[str]]) -> int:
+    """Stacks onto a block that is not yet where the goal wants it (they must be undone)."""
+    below = {above: under for tower in goal for under, above in zip(tower, tower[1:])}
+    placed = {tower[0] for tower in goal}  # every block starts on the table
+    wrong = 0
+    for name in plan_names:
+        words = name[1:-1].split()
+        if words[0] != "stack":
+            continue
+        if below.get(words[1]) == words[2] and words[2] in placed:
+            placed.add(words[1])
+        else:
+            wrong += 1
+    return wrong
+
+
+def stacking_order(seeds: int) -> None:
+    domain = load_domain(DOMAINS / "blocksworld" / "domain.pddl")
+    print(f"wrong-order stacks on {seeds} noisy 8-block problems (seeds 0..{seeds - 1})")
+    for algorithm in ("astar", "wastar", "gbfs"):
+        wrong = stacks = 0
+        for seed in range(seeds):
+            problem = noisy_stacking_problem(8, seed)
+            goal = random_towers([f"b{i}" for i in range(8)], random.Random(seed))
+            belief = ground_json_problem(domain, parse_json_problem(json.dumps(problem), "x", domain))
+            result = search(
+                compile_model(belief.task),
+                belief.goal,
+                belief.initial,
+                BeliefSearchOptions(algorithm=algorithm),
+                Limits(),
+                crisp=False,
+            )
+            names = [belief.task.actions[a].name for a in result.plan or ()]
+            wrong += wrong_order_stacks(names, goal)
+            stacks += sum(n.startswith("(stack") for n in names)
+        print(f"  {algorithm:<7} {wrong} of {stacks} stacks in the wrong order")
+
+
 # --- the domains' example files ----------------------------------------------------------
 
 
-def write_domains() -> None:
+def _problem(name: str, domain: str, objects: dict, init: dict, goal: dict) -> dict:
+    return {"problem": name, "domain": domain, "objects": objects, "init": init, "goal": goal}
+
+
+def example_problems() -> dict[Path, dict]:
+    """The domains' example .json problems: crisp twins of the .pddl ones, noisy ones, and
+    the paper's Figure 3 cases (fixed seeds, so the files are reproducible)."""
+    rng = random.Random(2019)
+    stacking, sorting = DOMAINS / "blocksworld", DOMAINS / "sorting"
+    files: dict[Path, dict] = {}
+
+    abc = ["a", "b", "c"]
+    blocks3 = {b: "block" for b in abc}
+    start3 = {"(clear c)", "(on c a)", "(ontable a)", "(clear b)", "(ontable b)", "(handempty)"}
+    files[stacking / "stack-3.json"] = _problem(
+        "stack-3",
+        "blocksworld",
+        blocks3,
+        dict.fromkeys(sorted(start3), 1.0),
+        {"(on a b)": 1.0, "(on b c)": 1.0},
+    )
+    files[stacking / "stack-3-noisy.json"] = _problem(
+        "stack-3-noisy",
+        "blocksworld",
+        blocks3,
+        noisy_atoms(block_atoms(abc), start3, rng, miss=0.1, confusions=1),
+        noisy_atoms(block_atoms(abc), tower_state([["c", "b", "a"]]), rng, miss=0.1, confusions=1),
+    )
     for n in (8, 64):
-        path = DOMAINS / "blocksworld" / f"stack-{n}-noisy.json"
-        path.write_text(json.dumps(noisy_stacking_problem(n, seed=n), indent=1) + "\n")
+        files[stacking / f"stack-{n}-noisy.json"] = noisy_stacking_problem(n, seed=n)
+
+    # Figure 3: eight blocks A-H on the table, SGN-like beliefs without confusions, and a goal
+    # distribution with one telling mistake.
+    letters = list("abcdefgh")
+    objects = {b: "block" for b in letters}
+    atoms = block_atoms(letters)
+
+    def start() -> dict[str, float]:
+        return noisy_atoms(atoms, tower_state([[b] for b in letters]), rng, confusions=0)
+
+    # (a) On(H,G) falls just below 0.5, though Clear(G) and OnTable(H) say that H is on G
+    goal = noisy_atoms(
+        atoms, tower_state([["g", "h"], ["b", "a", "c"], ["e", "d"], ["f"]]), rng, confusions=0
+    )
+    goal["(on h g)"] = 0.42
+    files[stacking / "figure3a-missing-on-h-g.json"] = _problem(
+        "figure3a-missing-on-h-g", "blocksworld", objects, start(), goal
+    )
+    # (b) On(E,A) and Clear(A) both likely: thresholded, the goal is an invalid state
+    goal = noisy_atoms(
+        atoms, tower_state([["a", "e"], ["b", "f", "c"], ["g", "h"], ["d"]]), rng, confusions=0
+    )
+    goal["(clear a)"] = 0.74
+    files[stacking / "figure3b-on-e-a-and-clear-a.json"] = _problem(
+        "figure3b-on-e-a-and-clear-a", "blocksworld", objects, start(), goal
+    )
+
+    items = [f"item_{i}" for i in range(4)]
+    objects = {i: "item" for i in items} | {c: "container" for c in CONTAINERS}
+    start = {
+        "(handempty)",
+        "(ontable item_0)",
+        "(ontable item_1)",
+        "(in item_2 container_0)",
+        "(in item_3 container_1)",
+    }
+    wanted = {
+        "(handempty)",
+        "(in item_0 container_2)",
+        "(in item_1 container_3)",
+        "(in item_2 container_1)",
+        "(in item_3 container_1)",
+    }
+    files[sorting / "sort-4.json"] = _problem(
+        "sort-4",
+        "sorting",
+        objects,
+        dict.fromkeys(sorted(start), 1.0),
+        {a: 1.0 for a in sorted(wanted - {"(handempty)"})},
+    )
+    files[sorting / "sort-4-noisy.json"] = _problem(
+        "sort-4-noisy",
+        "sorting",
+        objects,
+        noisy_atoms(sorting_atoms(items), start, rng, miss=0.1, confusions=1),
+        noisy_atoms(sorting_atoms(items), wanted, rng, miss=0.1, confusions=1),
+    )
+    # the SGN sees item_1 in two containers: thresholded, no state can match the goal
+    goal = noisy_atoms(sorting_atoms(items), wanted, rng, confusions=0)
+    goal["(in item_1 container_2)"] = 0.63
+    files[sorting / "sort-4-two-containers.json"] = _problem(
+        "sort-4-two-containers",
+        "sorting",
+        objects,
+        noisy_atoms(sorting_atoms(items), start, rng, confusions=0),
+        goal,
+    )
+    return files
+
+
+def write_domains() -> None:
+    for path, problem in example_problems().items():
+        path.write_text(json.dumps(problem, indent=1) + "\n")
         print("wrote", path.relative_to(ROOT))
 
 
@@ -310,12 +452,15 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--exact", action="store_true", help="the 2^n marginalisation curve")
+    parser.add_argument("--order", action="store_true", help="wrong-order stacks per search")
     parser.add_argument("--write-domains", action="store_true", help="regenerate domains/*.json")
     args = parser.parse_args()
     if args.write_domains:
         write_domains()
     elif args.exact:
         exact_curve(args.repeat)
+    elif args.order:
+        stacking_order(10)
     else:
         table(args.sizes, args.repeat, args.seed)
 

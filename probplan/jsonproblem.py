@@ -76,25 +76,29 @@ class ProbabilisticProblem:
         return tuple(a.atom for a in self.init if 0.0 < a.probability < 1.0)
 
     def classical(self, threshold: float | None = None) -> ast.Problem:
-        """The syntax-tree problem: with ``threshold`` T, the paper's SP discretisation.
+        """The syntax-tree problem: exact for a crisp problem, or the paper's SP discretisation.
 
         Without a threshold the initial state holds every possibly true atom (p > 0) and the
-        goal wants each goal atom's wanted value (true iff t ≥ 0.5) — what grounding needs.
-        With T, an atom is true iff p ≥ T, and a goal atom is wanted true iff t ≥ T.
+        goal asks each goal atom for its wanted value (true iff t ≥ 0.5; false ones as
+        negative literals): for a crisp problem this is the problem itself.  With T (SP),
+        the thresholded belief is a state, an atom true iff p ≥ T, and so is the thresholded
+        goal distribution; as in the paper, the goal is that state's true atoms, the
+        conjunction of the goal atoms with t ≥ T.
         """
         if threshold is None:
             init = tuple(a.atom for a in self.init if a.probability > 0.0)
-            cut = WANTED_TRUE_FROM
+            goal = tuple(
+                a.atom if a.probability >= WANTED_TRUE_FROM else ast.Not(a.atom) for a in self.goal
+            )
         else:
             init = tuple(a.atom for a in self.init if a.probability >= threshold)
-            cut = threshold
-        literals = tuple(a.atom if a.probability >= cut else ast.Not(a.atom) for a in self.goal)
+            goal = tuple(a.atom for a in self.goal if a.probability >= threshold)
         return ast.Problem(
             name=self.name,
             domain_name=self.domain_name,
             objects=self.objects,
             init=init,
-            goal=ast.And(literals),
+            goal=ast.And(goal),
             metric=ast.Metric() if self.has_costs else None,
             file=self.file,
         )
@@ -111,14 +115,9 @@ class BeliefProblem:
 
 
 def load_json_problem(path: str | Path, domain: ast.Domain) -> ProbabilisticProblem:
-    file = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"no such problem file: {file}") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputError(f"cannot read problem file {file}: {error}") from None
-    return parse_json_problem(text, file, domain)
+    from probplan.pddl.parser import read_source
+
+    return parse_json_problem(read_source(str(path), "problem"), str(path), domain)
 
 
 def parse_json_problem(text: str, file: str, domain: ast.Domain) -> ProbabilisticProblem:

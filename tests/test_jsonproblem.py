@@ -39,7 +39,7 @@ GOOD = """{
 HIERARCHY = parse_domain(
     """(define (domain shapes)
   (:requirements :typing :derived-predicates)
-  (:types block - thing cup - thing)
+  (:types thing block cup - thing)
   (:constants table - thing)
   (:predicates (on ?x - block ?y - thing) (near ?x - thing ?y - thing) (free ?x - thing))
   (:derived (free ?x - thing) (not (near ?x ?x)))
@@ -76,13 +76,13 @@ def test_classical_problem_holds_the_possibly_true_atoms_and_the_wanted_goal():
     assert isinstance(goal[2], ast.Not) and str(goal[2].arg) == "(on a b)"
 
 
-def test_discretized_problem_thresholds_init_and_goal():
+def test_discretized_problem_thresholds_init_and_goal_into_states():
     problem = parse_json_problem(GOOD, "stack-3.json", BLOCKS)
     sp = problem.classical(threshold=0.65)
     assert [str(a) for a in sp.init] == ["(on a b)", "(handempty)"]
-    assert [type(g).__name__ for g in sp.goal.args] == ["Atom", "Atom", "Not"]
+    assert [str(g) for g in sp.goal.args] == ["(on b c)", "(clear b)"]
     sp = problem.classical(threshold=0.92)
-    assert [type(g).__name__ for g in sp.goal.args] == ["Atom", "Not", "Not"]
+    assert [str(g) for g in sp.goal.args] == ["(on b c)"]
 
 
 def test_grounded_belief_follows_the_json_probabilities():
@@ -320,7 +320,7 @@ def test_bad_input_is_an_input_error_at_the_key(case):
 
 
 def test_a_missing_file_is_an_input_error():
-    with pytest.raises(InputError, match="no such problem file"):
+    with pytest.raises(InputError, match="no such file"):
         load_json_problem("/nonexistent/p.json", BLOCKS)
 
 

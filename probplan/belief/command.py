@@ -139,7 +139,7 @@ def run_solve(args: argparse.Namespace) -> int:
             progress=progress,
         )
     report = _belief_report(model, belief, result.plan, options.distance, options.tolerance)
-    report.update(result.statistics)
+    report["stopped"] = result.statistics["stopped"]  # goal, patience, exhausted or limit
     return _emit(args, belief, result, times, report)
 
 
@@ -162,12 +162,20 @@ def _options(args: argparse.Namespace) -> BeliefSearchOptions:
 
 def _run_discretized(args, domain, problem, belief, model, limits, times) -> int:
     from probplan.ground import ground
+    from probplan.search import DEFAULT_SEARCH, DEFAULT_WEIGHT
     from probplan.search import plan as classical_plan
 
     with times.stage("ground"):
         task = ground(domain, problem.classical(args.discretize))
+    weight = getattr(args, "weight", None)
     with times.stage("search"):
-        result = classical_plan(task, args.search, args.heuristic, limits)
+        result = classical_plan(
+            task,
+            getattr(args, "search", None) or DEFAULT_SEARCH,
+            getattr(args, "heuristic", None),
+            limits,
+            weight=DEFAULT_WEIGHT if weight is None else weight,
+        )
     plan = None
     if result.plan is not None:  # the same actions in the belief task (absent: never applicable)
         index = {a.name: i for i, a in enumerate(belief.task.actions)}
@@ -193,16 +201,19 @@ def _belief_report(
         applicability.append(app)
         if action >= 0:
             p = model.attempt(p, action, app)
+    marginals = goal.marginals(p)
+    violated = goal.violated(marginals, tolerance)
     return {
         "distance": distance,
         "initial_distance": float(goal.distance(belief.initial, distance)),
         "final_distance": float(goal.distance(p, distance)),
         "initial_goal_probability": float(goal.probability(belief.initial)),
         "goal_probability": float(goal.probability(p)),
-        "goal_test": bool(goal.satisfied(p, tolerance)),
+        "goal_test": not violated.any(),
         "tolerance": tolerance,
         "applicability": applicability,
-        "goal_atoms": dict(zip(goal.atoms, np.round(goal.marginals(p), 6).tolist(), strict=True)),
+        # the goal atoms the goal test finds too far from their wanted value: P(atom) at the end
+        "violated": {goal.atoms[i]: float(marginals[i]) for i in np.flatnonzero(violated)},
     }
 
 

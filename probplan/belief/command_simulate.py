@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 import numpy as np
 
@@ -23,7 +22,7 @@ from probplan.belief.model import compile_model
 from probplan.errors import InputError
 from probplan.jsonproblem import ProbabilisticProblem, fits, ground_json_problem, load_json_problem
 from probplan.pddl import syntax as ast
-from probplan.pddl.parser import load_domain
+from probplan.pddl.parser import load_domain, read_source
 from probplan.pddl.plan import PlanStep, parse_plan
 
 
@@ -37,11 +36,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     domain = load_domain(args.domain)
     problem = load_json_problem(args.problem, domain)
-    try:
-        plan_text = Path(args.plan).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputError(f"cannot read plan file {args.plan}: {error}") from None
-    steps = parse_plan(plan_text, args.plan)
+    steps = parse_plan(read_source(args.plan, "plan"), args.plan)
     belief = ground_json_problem(domain, problem, prune_irrelevant=False)
     model = compile_model(belief.task)
     index = {a.name: i for i, a in enumerate(belief.task.actions)}
@@ -55,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         app = float(model.applicability(p)[action]) if action is not None else 0.0
         if action is not None:
             p = model.attempt(p, action, app)
-        trace.append({"action": _name(step), "applicability": app, "belief": _listing(atoms, p)})
+        trace.append({"action": str(step).lower(), "applicability": app, "belief": _listing(atoms, p)})
 
     if args.json:
         print(json.dumps({"initial": initial, "steps": trace}))
@@ -68,28 +63,25 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _name(step: PlanStep) -> str:
-    return "(" + " ".join([step.action, *step.args]) + ")"
-
-
 def _resolve(
     step: PlanStep, domain: ast.Domain, problem: ProbabilisticProblem, index: dict[str, int]
 ) -> int | None:
     """The step's action in the task; None for a well-formed step that can never apply."""
-    name = _name(step)
+    name = str(step).lower()
     if name in index:
         return index[name]
-    definition = next((a for a in domain.actions if a.name == step.action), None)
+    action, args = step.name.lower(), [a.lower() for a in step.args]
+    definition = next((a for a in domain.actions if a.name == action), None)
     if definition is None:
         known = ", ".join(a.name for a in domain.actions)
-        raise InputError(f"unknown action {step.action!r} (the domain's actions: {known})", step.location)
-    if len(step.args) != len(definition.params):
+        raise InputError(f"unknown action {step.name!r} (the domain's actions: {known})", step.location)
+    if len(args) != len(definition.params):
         raise InputError(
-            f"{name}: {step.action!r} takes {len(definition.params)} argument(s), found {len(step.args)}",
+            f"{name}: {action!r} takes {len(definition.params)} argument(s), found {len(args)}",
             step.location,
         )
     types = problem.object_types(domain)
-    for arg, param in zip(step.args, definition.params, strict=True):
+    for arg, param in zip(args, definition.params, strict=True):
         if arg not in types:
             raise InputError(f"{name}: unknown object {arg!r}", step.location)
         if not fits(domain, types[arg], param.types):

@@ -15,8 +15,8 @@ The stages, in order:
 6. :func:`_relevant` — backward relevance from the goal: actions that change no relevant
    atom, and atoms no relevant condition reads, are dropped (what Fast Downward's translator
    reports as "necessary operators");
-7. :func:`_number` — the atoms that remain are numbered (basic atoms sorted by name, then
-   derived atoms by layer and name) and the Task is built.
+7. :func:`_number` — the atoms that remain are numbered (basic atoms in the order
+   reachability met them, then derived atoms by layer) and the Task is built.
 
 Initial facts whose truth is uncertain (``uncertain``: the belief planner's 0 < p < 1
 atoms) count as possibly true for reachability but never as static truths, so they stay
@@ -40,7 +40,7 @@ from probplan.instantiate import (
     Instantiator,
     simplified_action,
 )
-from probplan.invariants import find_invariants, has_mutex, mutex_keys
+from probplan.invariants import MutexCheck, find_invariants
 from probplan.pddl import syntax as ast
 from probplan.reachability import CompiledRule, Exploration
 from probplan.task import Action, Axiom, ConditionalEffect, Task
@@ -103,8 +103,8 @@ def ground(
 
     invariants = find_invariants(normal, init)
     if invariants:
-        keys = mutex_keys(invariants)
-        actions = [a for a in actions if not has_mutex((atoms.keys[k] for k in a.pre_pos), keys)]
+        mutex = MutexCheck(invariants, atoms.keys)
+        actions = [a for a in actions if len(a.pre_pos) < 2 or not mutex.conflict(a.pre_pos)]
     stats.invariants = len(invariants)
     stats.actions_before_relevance = len(actions)
     clock.lap("invariants")
@@ -257,11 +257,15 @@ def _drop_constants(
         return actions, axioms, goal
     kept_actions = []
     for a in actions:
-        simplified = simplified_action(
-            a.name, a.pre_pos, a.pre_neg, a.add, a.delete, a.conditional, a.cost, constant
-        )
-        if simplified is not None:
-            kept_actions.append(simplified)
+        if a.conditional or not (
+            constant.isdisjoint(a.pre_pos) and constant.isdisjoint(a.pre_neg)
+            and constant.isdisjoint(a.add)
+        ):
+            a = simplified_action(
+                a.name, a.pre_pos, a.pre_neg, a.add, a.delete, a.conditional, a.cost, constant
+            )
+        if a is not None:
+            kept_actions.append(a)
     kept_axioms = [
         GroundAxiom(ax.head, tuple(k for k in ax.body_pos if k not in constant), ax.body_neg)
         for ax in axioms
@@ -283,57 +287,66 @@ def _relevant(
     actions: list[GroundAction], axioms: list[GroundAxiom], goal: Clause
 ) -> tuple[list[GroundAction], list[GroundAxiom]]:
     """Keep what can matter for the goal: a backward fixpoint over the atoms conditions read."""
-    touching: dict[int, list[tuple[int, int]]] = {}
+    changing: dict[int, list[int]] = {}  # atom -> actions changing it unconditionally
+    changing_if: dict[int, list[tuple[int, int]]] = {}  # atom -> (action, conditional effect)
     for i, a in enumerate(actions):
-        for k in (*a.add, *a.delete):
-            touching.setdefault(k, []).append((i, -1))
+        for k in a.add:
+            changing.setdefault(k, []).append(i)
+        for k in a.delete:
+            changing.setdefault(k, []).append(i)
         for j, (_, _, cadd, cdel) in enumerate(a.conditional):
             for k in (*cadd, *cdel):
-                touching.setdefault(k, []).append((i, j))
+                changing_if.setdefault(k, []).append((i, j))
     by_head: dict[int, list[GroundAxiom]] = {}
     for ax in axioms:
         by_head.setdefault(ax.head, []).append(ax)
 
-    relevant: set[int] = set()
-    queue: list[int] = []
+    relevant: set[int] = set(goal[0]) | set(goal[1])
+    queue = list(relevant)
+    action_relevant = [False] * len(actions)
+    effect_relevant: set[tuple[int, int]] = set()
 
-    def mark(atoms: Iterable[int]) -> None:
+    def reads(atoms: Iterable[int]) -> None:
         for k in atoms:
             if k not in relevant:
                 relevant.add(k)
                 queue.append(k)
 
-    action_relevant = [False] * len(actions)
-    effect_relevant = [[False] * len(a.conditional) for a in actions]
-    mark(goal[0])
-    mark(goal[1])
     while queue:
         k = queue.pop()
         for ax in by_head.get(k, ()):
-            mark(ax.body_pos)
-            mark(ax.body_neg)
-        for i, j in touching.get(k, ()):
+            reads(ax.body_pos)
+            reads(ax.body_neg)
+        for i in changing.get(k, ()):
+            if not action_relevant[i]:
+                action_relevant[i] = True
+                reads(actions[i].pre_pos)
+                reads(actions[i].pre_neg)
+        for i, j in changing_if.get(k, ()):
             a = actions[i]
             if not action_relevant[i]:
                 action_relevant[i] = True
-                mark(a.pre_pos)
-                mark(a.pre_neg)
-            if j >= 0 and not effect_relevant[i][j]:
-                effect_relevant[i][j] = True
-                mark(a.conditional[j][0])
-                mark(a.conditional[j][1])
+                reads(a.pre_pos)
+                reads(a.pre_neg)
+            if (i, j) not in effect_relevant:
+                effect_relevant.add((i, j))
+                reads(a.conditional[j][0])
+                reads(a.conditional[j][1])
 
     kept = []
     for i, a in enumerate(actions):
         if not action_relevant[i]:
             continue
-        a.add = tuple(k for k in a.add if k in relevant)
-        a.delete = tuple(k for k in a.delete if k in relevant)
-        a.conditional = [
-            (cpos, cneg, [k for k in cadd if k in relevant], [k for k in cdel if k in relevant])
-            for j, (cpos, cneg, cadd, cdel) in enumerate(a.conditional)
-            if effect_relevant[i][j]
-        ]
+        if not relevant.issuperset(a.add):
+            a.add = tuple(k for k in a.add if k in relevant)
+        if not relevant.issuperset(a.delete):
+            a.delete = tuple(k for k in a.delete if k in relevant)
+        if a.conditional:
+            a.conditional = [
+                (cpos, cneg, [k for k in cadd if k in relevant], [k for k in cdel if k in relevant])
+                for j, (cpos, cneg, cadd, cdel) in enumerate(a.conditional)
+                if (i, j) in effect_relevant
+            ]
         kept.append(a)
     return kept, [ax for ax in axioms if ax.head in relevant]
 
@@ -364,14 +377,21 @@ def _number(
     for ax in axioms:
         used.add(ax.head)
         used.update(ax.body_pos, ax.body_neg)
-    text = {k: atom_text(table.keys[k]) for k in used}
-    basic = sorted((k for k in used if k not in heads), key=text.__getitem__)
-    derived = sorted(heads, key=lambda k: (layer.get(k, 0), text[k]))
+    basic = sorted(k for k in used if k not in heads)  # in the order reachability met them
+    derived = sorted(heads, key=lambda k: (layer.get(k, 0), k))
     order = basic + derived
     number = {k: i for i, k in enumerate(order)}
+    get = number.__getitem__
 
-    def ids(atoms: Iterable[int]) -> tuple[int, ...]:
-        return tuple(sorted(number[k] for k in atoms))
+    if derived:  # derived atoms move behind the basic ones: lists need sorting again
+
+        def ids(atoms: Iterable[int]) -> tuple[int, ...]:
+            return tuple(sorted(map(get, atoms)))
+
+    else:  # the renumbering keeps the order of the (sorted) id lists
+
+        def ids(atoms: Iterable[int]) -> tuple[int, ...]:
+            return tuple(map(get, atoms))
 
     task_actions = tuple(
         Action(
@@ -398,7 +418,7 @@ def _number(
     return Task(
         name=normal.name,
         domain_name=normal.domain_name,
-        atoms=tuple(text[k] for k in order),
+        atoms=tuple(atom_text(table.keys[k]) for k in order),
         num_basic=len(basic),
         init=frozenset(number[k] for k in certain_init if k in number and k not in heads),
         goal_pos=ids(goal[0]),

@@ -416,9 +416,17 @@ def simplified_action(
     deletes are applied first and adds second, so "add wins".
     """
     pos_set = set(pos)
+    neg_set = set(neg)
+    if not conditional and not known_true:  # the common case, kept fast
+        add_set = set(add)
+        final_adds = tuple(sorted(add_set - pos_set))
+        final_dels = tuple(sorted(k for k in set(delete) if k not in add_set and k not in neg_set))
+        if not final_adds and not final_dels:
+            return None
+        # pos and neg come sorted from instantiation (compiled or from clauses())
+        return GroundAction(name, tuple(pos), tuple(neg), final_adds, final_dels, [], cost)
     if known_true:
         pos_set -= known_true
-    neg_set = set(neg)
     if known_true and not neg_set.isdisjoint(known_true):
         return None
     adds = dict.fromkeys(add)
@@ -438,8 +446,8 @@ def simplified_action(
         target_add, target_del = conds.setdefault((cpos, cneg), ({}, {}))
         target_add.update(dict.fromkeys(cadd))
         target_del.update(dict.fromkeys(cdel))
-    final_adds = tuple(k for k in adds if k not in pos_set and k not in known_true)
-    final_dels = tuple(k for k in dels if k not in adds and k not in neg_set)
+    final_adds = tuple(sorted(k for k in adds if k not in pos_set and k not in known_true))
+    final_dels = tuple(sorted(k for k in dels if k not in adds and k not in neg_set))
     final_conds = []
     if conds:
         deleted_somewhere = set(dels)
@@ -453,7 +461,7 @@ def simplified_action(
             ]
             kept_del = [k for k in cdel if k not in adds and k not in neg_set]
             if kept_add or kept_del:
-                final_conds.append((cpos, cneg, kept_add, kept_del))
+                final_conds.append((cpos, cneg, sorted(kept_add), sorted(kept_del)))
     if not final_adds and not final_dels and not final_conds:
         return None
     return GroundAction(

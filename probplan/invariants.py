@@ -96,19 +96,33 @@ def mutex_keys(invariants: list[Invariant]) -> dict[str, list[tuple[int, tuple[i
     return by_predicate
 
 
-def has_mutex(
-    atoms: Iterable[tuple[str, tuple[str, ...]]],
-    keys: dict[str, list[tuple[int, tuple[int, ...]]]],
-) -> bool:
-    """Whether two of these (distinct) atoms belong to one instance of an invariant."""
-    seen: set[tuple[int, tuple[str, ...]]] = set()
-    for predicate, args in atoms:
-        for invariant, order in keys.get(predicate, ()):
-            key = (invariant, tuple(args[i] for i in order))
-            if key in seen:
-                return True
-            seen.add(key)
-    return False
+class MutexCheck:
+    """Tells whether a set of ground atoms holds two atoms of one invariant instance."""
+
+    def __init__(self, invariants: list[Invariant], keys: list[tuple[str, tuple[str, ...]]]) -> None:
+        self._parts = mutex_keys(invariants)
+        self._keys = keys  # atom id -> (predicate, arguments)
+        self._instances: dict[int, tuple] = {}
+
+    def _of(self, atom: int) -> tuple:
+        instances = self._instances.get(atom)
+        if instances is None:
+            predicate, args = self._keys[atom]
+            instances = tuple(
+                (invariant, tuple(args[i] for i in order))
+                for invariant, order in self._parts.get(predicate, ())
+            )
+            self._instances[atom] = instances
+        return instances
+
+    def conflict(self, atoms: Iterable[int]) -> bool:
+        seen: set[tuple] = set()
+        for atom in atoms:
+            for instance in self._of(atom):
+                if instance in seen:
+                    return True
+                seen.add(instance)
+        return False
 
 
 # --- the balance check ---------------------------------------------------------------------------

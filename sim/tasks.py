@@ -150,10 +150,11 @@ def generate_stacking_task(
     shapes: dict[tuple[int, ...], int] = NTP_SHAPES,
     name: str = "generated",
 ) -> StackingTask:
-    """A task from the NTP distribution, restricted to the shapes that fit ``len(blocks)`` cubes."""
+    """A task from the NTP distribution, restricted to the shapes that fit ``len(blocks)`` cubes
+    (with too few cubes for any shape, the task that leaves every cube on the table)."""
     fitting = [(shape, count) for shape, count in shapes.items() if sum(shape) <= len(blocks)]
     if not fitting:
-        raise ValueError(f"no tower shape fits {len(blocks)} cubes")
+        return StackingTask(name, ())
     weights = np.array([count for _, count in fitting], dtype=float)
     shape = fitting[rng.choice(len(fitting), p=weights / weights.sum())][0]
     order = [blocks[i] for i in rng.permutation(len(blocks))]

@@ -273,3 +273,30 @@ def test_placement_noise_moves_placements_and_stays_deterministic():
     layout = StateLayout(tuple(f"cube_{i}" for i in range(8)))
     offset = np.abs(noisy[layout.pose("cube_1")][:2] - exact[layout.pose("cube_1")][:2]).max()
     assert 1e-4 < offset < 0.05
+
+
+@pytest.mark.parametrize(
+    "make_env",
+    [
+        lambda: BlockStackingEnv(blocks=1),
+        lambda: BlockStackingEnv(blocks=12),
+        lambda: ObjectSortingEnv(items=4),
+    ],
+    ids=["1-cube", "12-cubes", "4-items"],
+)
+def test_other_scene_sizes_start_at_rest_and_execute_as_predicted(make_env):
+    with make_env() as env:
+        env.reset(seed=2)
+        atoms = env.symbols()
+        if env.domain_name == "blocksworld":
+            assert atoms == {"(handempty)"} | {f"({p} {c})" for c in env.names for p in ("ontable", "clear")}
+        else:
+            assert atoms == {"(handempty)"} | {f"(ontable {i})" for i in env.item_names}
+        task = full_task(env)
+        rng = np.random.default_rng(0)
+        for _ in range(20):
+            before = observed(env, task)
+            choices = [a for a in task.actions if task.applicable(before, a)]
+            action = choices[rng.integers(len(choices))]
+            assert env.execute(action.name).succeeded
+            assert observed(env, task) == task.successor(before, action), action.name

@@ -143,3 +143,7 @@ def test_sorting_tasks_use_every_category_and_map_categories_one_to_one():
 def test_ntp_shape_table_is_a_distribution_over_eight_cubes():
     assert all(sum(shape) <= 8 and max(shape) <= 4 for shape in NTP_SHAPES)
     assert sum(NTP_SHAPES.values()) == 2000
+
+
+def test_too_few_cubes_for_any_tower_leave_them_on_the_table():
+    assert generate_stacking_task(np.random.default_rng(0), block_names(1)).on == ()

@@ -252,6 +252,8 @@ _HEADS = {
     ast.WhenEffect: "when",
     ast.DeleteEffect: "not",
     ast.IncreaseCost: "increase",
+    ast.NumericFact: "=",
+    ast.Metric: ":metric",
 }
 
 
@@ -273,6 +275,10 @@ def _head_word(node) -> str | None:
         return node.name
     if isinstance(node, (ast.ActionDef, ast.Domain, ast.Problem, ast.TypeDef, ast.PredicateDef)):
         return node.name
+    if isinstance(node, ast.FunctionDef):
+        return node.name
+    if isinstance(node, ast.DerivedDef):
+        return node.predicate
     return _HEADS.get(type(node))
 
 

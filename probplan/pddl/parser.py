@@ -409,7 +409,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         return Atom(name.value, args, SourceLocation(file, name.line, name.column))  # type: ignore
 
     def flat_atom(self, children: list[Token]) -> Atom:
-        return _split_atoms(self.file, children[0])[0]
+        return _split_run(self.file, children[0])[0]
 
     def empty_condition(self, children: list[Any]) -> And:
         return TRUE
@@ -492,18 +492,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
                 f"an action cost must be a number or a function term, not {amount.value!r}",
                 self._at(amount),
             )
-        return IncreaseCost(self._cost_value(amount), where)
-
-    def _cost_value(self, token: Token) -> int:
-        """A cost as an int; probplan's searches need non-negative integer costs."""
-        value = float(token.value)
-        if value < 0 or value != int(value):
-            kind = "negative" if value < 0 else "non-integer"
-            raise UnsupportedFeature(
-                f"{kind} action costs ({token.value}) are not supported; costs must be non-negative integers",
-                self._at(token),
-            )
-        return int(value)
+        return IncreaseCost(_cost(amount.value, self._at(amount)), where)
 
     # -- problem sections
 
@@ -516,6 +505,8 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
     def init(self, children: list[Any]) -> _Section:
         return _Section("init", children[0], _with_atom_runs(self.file, children[1:], None))
 
+    init_atom = atomic_formula
+
     def negative_init_atom(self, children: list[Any]) -> object:
         return _NEGATIVE_INIT
 
@@ -526,7 +517,7 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
                 f"expected '=' in a numeric initial value, found {operator.value!r}",
                 self._at(operator),
             )
-        return NumericFact(function, self._cost_value(value), self._at(operator))
+        return NumericFact(function, _cost(value.value, self._at(value)), self._at(operator))
 
     def timed_literal(self, children: list[Any]) -> None:
         name, time = children[0], children[1]
@@ -634,44 +625,78 @@ class _Locator:
 _NEWLINE = re.compile(r"\n")
 _WORD = re.compile(r"[^\s()]+")
 _NAME_OR_COMMENT = re.compile(r";[^\n]*|[^\s;]+")
-_ATOM_OR_COMMENT = re.compile(r";[^\n]*|\(\s*([^\s()]+)([^()]*)\)")
+_FACT_OR_COMMENT = re.compile(
+    r";[^\n]*"  # a comment: skipped
+    r"|\(\s*=\s*\(\s*([^\s()]+)([^()]*)\)\s*([^\s()]+)\s*\)"  # (= (f args) value)
+    r"|\(\s*([^\s()]+)([^()]*)\)"  # (predicate args)
+)
 
 
-def _split_atoms(file: str, token: Token) -> list[Atom]:
-    """The atoms of a FLAT_ATOM or FLAT_ATOMS token, each part at its exact position.
+def _split_run(file: str, token: Token) -> list[Any]:
+    """The atoms (and numeric facts) of a FLAT_ATOM, FLAT_ATOMS or FLAT_FACTS token.
 
-    The hot loop of parsing a large :init, hence written out: the common atom, on one
-    line, gets its columns by offset arithmetic; the rest asks the locator.
+    The hot loop of parsing a large :init, hence written out: words are found with
+    ``str.split`` and ``str.find``, and the line is tracked by moving past newlines in
+    order, so a column is an offset minus the offset of the line's last newline.
     """
     text = token.value
-    locate = _Locator(file, token)
-    line_starts = locate.line_starts
-    atoms = []
-    for part in _ATOM_OR_COMMENT.finditer(text):
-        name = part[1]
-        if name is None:  # a comment between atoms
+    line: int = token.line  # type: ignore[assignment]
+    newline_before = -token.column  # type: ignore[operator]
+    newline = text.find("\n")
+    facts: list[Any] = []
+    locate: _Locator | None = None  # for numeric facts, built on the first
+    for part in _FACT_OR_COMMENT.finditer(text):
+        name = part[4]
+        if name is None:
+            if part[1] is not None:
+                locate = locate or _Locator(file, token)
+                facts.append(_numeric_fact(part, locate))
+            continue  # else a comment
+        offset = part.start(4)
+        while 0 <= newline < offset:
+            line, newline_before, newline = line + 1, newline, text.find("\n", newline + 1)
+        location = SourceLocation(file, line, offset - newline_before)
+        words = part[5].split()
+        if not words:
+            facts.append(Atom(name, (), location))
             continue
-        start = part.start(1)
-        if "\n" in part[0]:
-            args = tuple(
-                (Variable if word[0][0] == "?" else Constant)(word[0], locate(word.start()))
-                for word in _WORD.finditer(text, part.start(2), part.end(2))
-            )
-            atoms.append(Atom(name, args, locate(start)))
-            continue
-        row = bisect.bisect_right(line_starts, start) - 1
-        line = locate.line + row
-        shift = (locate.column if row == 0 else 1) - line_starts[row]
-        args = tuple(
-            [
-                (Variable if word[0][0] == "?" else Constant)(
-                    word[0], SourceLocation(file, line, shift + word.start())
-                )
-                for word in _WORD.finditer(text, part.start(2), part.end(2))
-            ]
+        offset = part.start(5)
+        args = []
+        for word in words:
+            offset = text.find(word, offset)
+            while 0 <= newline < offset:
+                line, newline_before, newline = line + 1, newline, text.find("\n", newline + 1)
+            term = Variable if word[0] == "?" else Constant
+            args.append(term(word, SourceLocation(file, line, offset - newline_before)))
+            offset += len(word)
+        facts.append(Atom(name, tuple(args), location))
+    return facts
+
+
+def _numeric_fact(part: re.Match[str], locate: _Locator) -> NumericFact:
+    """``(= (function args) value)`` matched in a FLAT_FACTS token."""
+    text = part.string
+    args = []
+    offset = part.start(2)
+    for word in part[2].split():
+        offset = text.find(word, offset)
+        args.append(Constant(word, locate(offset)) if word[0] != "?" else Variable(word, locate(offset)))
+        offset += len(word)
+    function = FunctionTerm(part[1], tuple(args), locate(part.start(1)))
+    value = _cost(part[3], locate(part.start(3)))
+    return NumericFact(function, value, locate(text.index("=", part.start())))
+
+
+def _cost(text: str, location: SourceLocation | None) -> int:
+    """A cost as an int; probplan's searches need non-negative integer costs."""
+    value = float(text)
+    if value < 0 or value != int(value):
+        kind = "negative" if value < 0 else "non-integer"
+        raise UnsupportedFeature(
+            f"{kind} action costs ({text}) are not supported; costs must be non-negative integers",
+            location,
         )
-        atoms.append(Atom(name, args, SourceLocation(file, line, shift + start)))
-    return atoms
+    return int(value)
 
 
 def _split_names(file: str, token: Token) -> list[_Name]:
@@ -694,7 +719,7 @@ def _with_atom_runs(file: str, children: list[Any], wrap: Any) -> tuple[Any, ...
     result: list[Any] = []
     for child in children:
         if type(child) is Token:
-            atoms = _split_atoms(file, child)
+            atoms = _split_run(file, child)
             result.extend(atoms if wrap is None else (wrap(atom, atom.location) for atom in atoms))
         else:
             result.append(child)

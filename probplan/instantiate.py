@@ -315,9 +315,8 @@ class Instantiator:
             else:
                 lines.append("    if x is None: return None")
                 lines.append("    pos.append(x)")
-        lines.append("    pos.sort()")
-        lines.append("    neg.sort()")
-        lines.append("    return tuple(pos), tuple(neg)")
+        # two literals may name one atom, e.g. (power_on ?i) written twice
+        lines.append("    return tuple(sorted(set(pos))), tuple(sorted(set(neg)))")
         return code.build(lines, "instantiate")
 
     def _compile_effects(self, schema: nz.ActionSchema) -> Callable:

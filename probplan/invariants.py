@@ -117,7 +117,7 @@ class MutexCheck:
 
     def conflict(self, atoms: Iterable[int]) -> bool:
         seen: set[tuple] = set()
-        for atom in atoms:
+        for atom in set(atoms):
             for instance in self._of(atom):
                 if instance in seen:
                     return True

@@ -260,3 +260,12 @@ def test_statistics_report_the_stages():
     assert stats.reachable_facts > 0 and stats.action_instances >= 34
     assert set(stats.seconds) == {"normalize", "reachability", "instantiate", "invariants", "prune"}
     assert stats.invariants >= 2  # {at-robby}, {at, carry} and {carry, free}
+
+
+def test_a_literal_written_twice_is_one_precondition():
+    """satellite's take_image repeats (power_on ?i); that is no mutex with itself."""
+    domain = """(define (domain d) (:predicates (on ?x) (done ?x))
+      (:action a :parameters (?x) :precondition (and (on ?x) (on ?x)) :effect (done ?x)))"""
+    problem = "(define (problem x) (:domain d) (:objects o) (:init (on o)) (:goal (done o)))"
+    (action,) = _task(domain, problem).actions
+    assert action.pre_pos == ()  # (on o) is constant, and it was one atom

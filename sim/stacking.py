@@ -20,7 +20,7 @@ from sim.env import TABLE_TOP, TabletopEnv
 from sim.geometry import stacking_atoms
 from sim.shapes import Box, Rgba
 from sim.tasks import StackingTask, block_names, check_stacking_task, generate_stacking_task
-from sim.world import Camera
+from sim.world import UPRIGHT, Camera
 
 GRID_SPACING = 0.10
 GRID_JITTER = 0.03
@@ -128,7 +128,7 @@ class BlockStackingEnv(TabletopEnv):
             self._stack_on(args[1])
         elif action == "put-down":
             spot = self._free_spot(self.grid, self.cube.footprint_radius, GRID_JITTER)
-            self._release_at(np.array([*spot, TABLE_TOP + self.cube_size / 2]), (0.0, 0.0, 0.0, 1.0))
+            self._release_at(np.array([*spot, TABLE_TOP + self.cube_size / 2]), UPRIGHT)
         else:
             raise AssertionError(f"blocksworld action without a skill: {action}")
 

@@ -504,15 +504,8 @@ class _ProblemContext:
         """Every object and constant the problem may name, with the types it belongs to."""
         domain = self.domain
         objects = dict(domain.constant_types)
-        declared: dict[str, TypedName] = {}
+        _unique(self.problem.objects, "object")
         for obj in self.problem.objects:
-            if obj.name in declared:
-                raise InputError(
-                    f"duplicate object {obj.name!r}: already declared"
-                    f"{_where(declared[obj.name].location)}",
-                    obj.location,
-                )
-            declared[obj.name] = obj
             domain.types.require(obj)
             constant = domain.constants.get(obj.name)
             if constant is not None and set(constant.types) != set(obj.types):

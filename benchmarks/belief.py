@@ -365,8 +365,8 @@ def example_problems() -> dict[Path, dict]:
         "stack-3-noisy",
         "blocksworld",
         blocks3,
-        noisy_atoms(block_atoms(abc), start3, rng, miss=0.1, confusions=1),
-        noisy_atoms(block_atoms(abc), tower_state([["c", "b", "a"]]), rng, miss=0.1, confusions=1),
+        noisy_atoms(block_atoms(abc), start3, rng),
+        noisy_atoms(block_atoms(abc), tower_state([["c", "b", "a"]]), rng),
     )
     for n in (8, 64):
         files[stacking / f"stack-{n}-noisy.json"] = noisy_stacking_problem(n, seed=n)

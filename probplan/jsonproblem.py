@@ -87,9 +87,7 @@ class ProbabilisticProblem:
         """
         if threshold is None:
             init = tuple(a.atom for a in self.init if a.probability > 0.0)
-            goal = tuple(
-                a.atom if a.probability >= WANTED_TRUE_FROM else ast.Not(a.atom) for a in self.goal
-            )
+            goal = tuple(a.atom if a.probability >= WANTED_TRUE_FROM else ast.Not(a.atom) for a in self.goal)
         else:
             init = tuple(a.atom for a in self.init if a.probability >= threshold)
             goal = tuple(a.atom for a in self.goal if a.probability >= threshold)

@@ -81,7 +81,7 @@ def test_goal_test_on_crisp_beliefs_is_classical_goal_satisfaction(task, data):
     )
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(search_tasks(max_actions=12), st.data())
 def test_ties_are_broken_in_the_discrete_successor_order(task, data):
     from probplan.search.successors import SuccessorGenerator

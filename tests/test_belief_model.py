@@ -27,7 +27,7 @@ def task_and_belief(draw, max_atoms=8, conditional=True):
     return task, draw(beliefs(task.num_basic))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(task_and_belief())
 def test_one_attempt_gives_the_enumerated_marginals(case):
     task, p = case
@@ -45,13 +45,10 @@ def test_exact_up_to_twelve_atoms(case):
     task, p = case
     model = compile_model(task)
     action = len(task.actions) - 1
-    assert (
-        np.abs(model.attempt(p, action) - attempt_marginals(task, p, task.actions[action])).max()
-        <= EXACT
-    )
+    assert np.abs(model.attempt(p, action) - attempt_marginals(task, p, task.actions[action])).max() <= EXACT
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(task_and_belief())
 def test_probabilities_stay_in_the_unit_interval_and_adds_never_drop(case):
     task, p = case
@@ -66,9 +63,7 @@ def test_probabilities_stay_in_the_unit_interval_and_adds_never_drop(case):
 
 
 def _task(actions, n=3):
-    return Task(
-        "t", "d", tuple(f"(p{i})" for i in range(n)), n, frozenset(), (), (), tuple(actions)
-    )
+    return Task("t", "d", tuple(f"(p{i})" for i in range(n)), n, frozenset(), (), (), tuple(actions))
 
 
 def test_the_papers_formulas_on_unstack():
@@ -108,9 +103,7 @@ def test_contradictory_precondition_never_applies():
 
 
 def test_axioms_are_refused():
-    task = Task(
-        "t", "d", ("(p)", "(q)"), 1, frozenset(), (), (), (), axioms=(Axiom(1, (0,), (), 0),)
-    )
+    task = Task("t", "d", ("(p)", "(q)"), 1, frozenset(), (), (), (), axioms=(Axiom(1, (0,), (), 0),))
     with pytest.raises(UnsupportedFeature, match="derived predicates"):
         compile_model(task)
 

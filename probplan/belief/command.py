@@ -21,11 +21,11 @@ import numpy as np
 
 from probplan.belief.goal import DISTANCES
 from probplan.belief.model import BeliefModel, compile_model
-from probplan.belief.search import ALGORITHMS, DEFAULT_ALGORITHM, BeliefSearchOptions, search
+from probplan.belief.search import DEFAULT_ALGORITHM, BeliefSearchOptions, search
 from probplan.commands.report import StageTimes, emit
 from probplan.errors import InputError
 from probplan.jsonproblem import BeliefProblem, ground_json_problem, load_json_problem
-from probplan.outcome import Limits, SearchResult
+from probplan.outcome import Limits, SearchResult, Status
 from probplan.pddl.parser import load_domain
 
 _DEFAULTS = BeliefSearchOptions()
@@ -117,6 +117,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run_solve(args: argparse.Namespace) -> int:
     limits = Limits.from_seconds(args.time_limit)
     times = StageTimes()
+    if args.discretize is None:
+        options = _options(args)  # before any work: a bad combination fails at once
     with times.stage("parse"):
         domain = load_domain(args.domain)
         problem = load_json_problem(args.problem, domain)
@@ -126,32 +128,37 @@ def run_solve(args: argparse.Namespace) -> int:
         model = compile_model(belief.task)
     if args.discretize is not None:
         return _run_discretized(args, domain, problem, belief, model, limits, times)
-    options = _options(args)
     progress = None if args.quiet else (lambda line: print(f"; {line}", file=sys.stderr))
-    with times.stage("search"):
-        result = search(
-            model,
-            belief.goal,
-            belief.initial,
-            options,
-            limits,
-            crisp=belief.is_crisp,
-            progress=progress,
-        )
+    try:
+        with times.stage("search"):
+            result = search(
+                model,
+                belief.goal,
+                belief.initial,
+                options,
+                limits,
+                crisp=belief.is_crisp,
+                progress=progress,
+            )
+    except MemoryError:
+        result = SearchResult(Status.OUT_OF_MEMORY, statistics={"stopped": "limit"})
     report = _belief_report(model, belief, result.plan, options.distance, options.tolerance)
     report["stopped"] = result.statistics["stopped"]  # goal, patience, exhausted or limit
     return _emit(args, belief, result, times, report)
 
 
 def _options(args: argparse.Namespace) -> BeliefSearchOptions:
-    algorithm = getattr(args, "search", None) or DEFAULT_ALGORITHM
-    if algorithm not in ALGORITHMS:
-        raise InputError(f"--search {algorithm}: the belief planner offers {', '.join(ALGORITHMS)}")
-    weight = getattr(args, "weight", None)
+    for option, value in (("--heuristic", args.heuristic), ("--preferred", args.preferred)):
+        if value is not None:
+            raise InputError(
+                f"{option} is for classical search; the belief planner's heuristic is the "
+                "distance to the goal distribution (--distance), or plan classically with "
+                "--discretize"
+            )
     return BeliefSearchOptions(
-        algorithm=algorithm,
+        algorithm=args.search or DEFAULT_ALGORITHM,
         distance=args.distance,
-        weight=_DEFAULTS.weight if weight is None else weight,
+        weight=_DEFAULTS.weight if args.weight is None else args.weight,
         tolerance=args.goal_tolerance,
         min_applicability=args.min_applicability,
         duplicate_bins=args.duplicate_bins,
@@ -167,14 +174,14 @@ def _run_discretized(args, domain, problem, belief, model, limits, times) -> int
 
     with times.stage("ground"):
         task = ground(domain, problem.classical(args.discretize))
-    weight = getattr(args, "weight", None)
     with times.stage("search"):
         result = classical_plan(
             task,
-            getattr(args, "search", None) or DEFAULT_SEARCH,
-            getattr(args, "heuristic", None),
+            args.search or DEFAULT_SEARCH,
+            args.heuristic,
             limits,
-            weight=DEFAULT_WEIGHT if weight is None else weight,
+            weight=DEFAULT_WEIGHT if args.weight is None else args.weight,
+            preferred=args.preferred,
         )
     plan = None
     if result.plan is not None:  # the same actions in the belief task (absent: never applicable)

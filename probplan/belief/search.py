@@ -57,7 +57,7 @@ class BeliefSearchOptions:
     tolerance: float = 0.5
     min_applicability: float = 0.5
     duplicate_bins: int = 2
-    patience: int = 500
+    patience: int = 200
     min_improvement: float = 1e-3
     require_goal: bool = False
 

@@ -129,6 +129,7 @@ class LoopModel:
         self.model = model
         self.num_atoms = model.num_atoms
         self.costs = model.costs
+        self.generation_rank = model.generation_rank
         task = model.task
         self.pre_pos = [sorted(set(a.pre_pos)) for a in task.actions]
         self.pre_neg = [sorted(set(a.pre_neg)) for a in task.actions]
@@ -256,9 +257,14 @@ def table(sizes: list[int], repeat: int, seed: int) -> None:
     domain = load_domain(domain_path)
     options = BeliefSearchOptions()
     print(f"noisy blocksworld, seed {seed}; belief search {options.algorithm}, distance {options.distance}")
+    print(
+        "cli s: whole `probplan solve` process; exp/s: search expansions per second, vectorised and\n"
+        "with LoopModel; app us: one applicability of every action, vectorised and looped"
+    )
     header = (
         f"{'blocks':>6}{'atoms':>7}{'actions':>8}{'cli s':>8}{'exit':>5}{'search s':>9}{'expanded':>9}"
-        f"{'exp/s':>9}{'loop exp/s':>11}{'ratio':>7}{'plan':>6}{'reached':>8}"
+        f"{'exp/s':>9}{'loop exp/s':>11}{'ratio':>7}{'app us':>8}{'loop us':>9}{'ratio':>7}"
+        f"{'plan':>6}{'goal test':>10}"
     )
     print(header)
     with tempfile.TemporaryDirectory() as tmp:
@@ -288,11 +294,25 @@ def table(sizes: list[int], repeat: int, seed: int) -> None:
             loop_seconds = time.perf_counter() - start
             rate = result.expanded / seconds
             loop_rate = max(loop.expanded, 1) / loop_seconds
+            app_us = _microseconds(model.applicability, belief.initial, 200)
+            loop_us = _microseconds(LoopModel(model).applicability, belief.initial, 20)
             print(
                 f"{n:>6}{belief.task.num_atoms:>7}{len(belief.task.actions):>8}{wall:>8.2f}{code:>5}"
                 f"{seconds:>9.3f}{result.expanded:>9}{rate:>9.0f}{loop_rate:>11.0f}{rate / loop_rate:>7.1f}"
-                f"{len(result.plan or ()):>6}{str(result.statistics['goal_reached']):>8}"
+                f"{app_us:>8.0f}{loop_us:>9.0f}{loop_us / app_us:>7.1f}"
+                f"{len(result.plan or ()):>6}{str(result.statistics['goal_reached']):>10}"
             )
+
+
+def _microseconds(function, argument, calls: int) -> float:
+    """Median over five batches of ``calls`` calls, in microseconds per call."""
+    batches = []
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(calls):
+            function(argument)
+        batches.append((time.perf_counter() - start) / calls)
+    return statistics.median(batches) * 1e6
 
 
 # --- plan quality: stacking order -------------------------------------------------------

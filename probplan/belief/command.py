@@ -15,18 +15,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from probplan.belief.goal import DISTANCES
-from probplan.belief.model import BeliefModel, compile_model
-from probplan.belief.search import DEFAULT_ALGORITHM, BeliefSearchOptions, search
-from probplan.commands.report import StageTimes, emit
+from probplan.belief.options import DEFAULT_ALGORITHM, DISTANCE_NAMES, BeliefSearchOptions
 from probplan.errors import InputError
-from probplan.jsonproblem import BeliefProblem, ground_json_problem, load_json_problem
-from probplan.outcome import Limits, SearchResult, Status
-from probplan.pddl.parser import load_domain
+
+if TYPE_CHECKING:  # the planner is imported when it runs: `probplan solve x.pddl` never pays
+    from probplan.belief.model import BeliefModel
+    from probplan.jsonproblem import BeliefProblem
+    from probplan.outcome import SearchResult
 
 _DEFAULTS = BeliefSearchOptions()
 
@@ -72,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--distance",
-        choices=sorted(DISTANCES),
+        choices=DISTANCE_NAMES,
         default=_DEFAULTS.distance,
         help=f"distance of a belief to the goal distribution (default {_DEFAULTS.distance})",
     )
@@ -115,6 +112,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_solve(args: argparse.Namespace) -> int:
+    from probplan.belief.model import compile_model
+    from probplan.belief.search import search
+    from probplan.commands.report import StageTimes
+    from probplan.jsonproblem import ground_json_problem, load_json_problem
+    from probplan.outcome import Limits, SearchResult, Status
+    from probplan.pddl.parser import load_domain
+
     limits = Limits.from_seconds(args.time_limit)
     times = StageTimes()
     if args.discretize is None:
@@ -200,6 +204,8 @@ def _belief_report(
     tolerance: float,
 ) -> dict[str, Any]:
     """The plan attempted on the initial belief: where it ends relative to the goal."""
+    import numpy as np
+
     goal = belief.goal
     p = belief.initial
     applicability = []
@@ -225,6 +231,8 @@ def _belief_report(
 
 
 def _emit(args, belief, result: SearchResult, times, report, task=None) -> int:
+    from probplan.commands.report import emit
+
     if not args.quiet and not args.json:
         print(
             f"; belief: {report['distance']} distance {report['initial_distance']:.4f} -> "

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from probplan.belief.options import DISTANCE_NAMES
+
 EPSILON = 1e-12
 WANTED_TRUE_FROM = 0.5
 
@@ -103,4 +105,4 @@ DISTANCES: dict[str, DistanceTerms] = {
     "kl": kl_terms,
     "goal-probability": goal_probability_terms,
 }
-DEFAULT_DISTANCE = "l1"
+assert tuple(DISTANCES) == DISTANCE_NAMES

@@ -37,29 +37,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from probplan.belief.goal import DEFAULT_DISTANCE, DISTANCES, GoalDistribution
+from probplan.belief.goal import DISTANCES, GoalDistribution
 from probplan.belief.model import BeliefModel
+from probplan.belief.options import ALGORITHMS, BeliefSearchOptions
 from probplan.outcome import Limits, SearchResult, Status
-from probplan.search import DEFAULT_WEIGHT
 from probplan.search.best_first import ordering
 from probplan.search.monitor import Monitor
 from probplan.search.open_lists import BucketQueue
-
-ALGORITHMS = ("astar", "wastar", "gbfs", "ucs", "bfs")
-DEFAULT_ALGORITHM = "astar"
-
-
-@dataclass(frozen=True)
-class BeliefSearchOptions:
-    algorithm: str = DEFAULT_ALGORITHM
-    distance: str = DEFAULT_DISTANCE
-    weight: float = DEFAULT_WEIGHT  # wastar: f = g + weight · h
-    tolerance: float = 0.5
-    min_applicability: float = 0.5
-    duplicate_bins: int = 2
-    patience: int = 200
-    min_improvement: float = 1e-3
-    require_goal: bool = False
 
 
 @dataclass

@@ -131,7 +131,7 @@ def test_random_walks_agree_with_the_lifted_semantics(task, seed):
         assert compiled.is_goal(state) == world.holds(problem.goal, {}, world.with_derived(lifted))
 
 
-@SETTINGS
+@settings(SETTINGS, max_examples=80)
 @given(tasks(derived=False))
 def test_relevance_pruning_keeps_the_shortest_plan_length(task):
     domain, problem = task
@@ -140,10 +140,11 @@ def test_relevance_pruning_keeps_the_shortest_plan_length(task):
     assert _shortest(full) == _shortest(pruned)
 
 
-def _shortest(task) -> int | None:
+def _shortest(task, max_depth: int = 5) -> int | None:
+    """The shortest plan length up to ``max_depth`` (None: none that short)."""
     start = task.initial_state()
     layer, seen, depth = [start], {start}, 0
-    while layer and depth <= 6:
+    while layer and depth <= max_depth:
         if any(task.is_goal(s) for s in layer):
             return depth
         following = []

@@ -129,7 +129,6 @@ class LoopModel:
         self.model = model
         self.num_atoms = model.num_atoms
         self.costs = model.costs
-        self.generation_rank = model.generation_rank
         task = model.task
         self.pre_pos = [sorted(set(a.pre_pos)) for a in task.actions]
         self.pre_neg = [sorted(set(a.pre_neg)) for a in task.actions]

@@ -19,6 +19,7 @@ task lacks is static or unreachable, and keeps its initial truth (see
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import json
 import math
@@ -219,7 +220,7 @@ class _Walker:
         return self._value()
 
     def _where(self, offset: int) -> SourceLocation:
-        line = _bisect_right(self.line_starts, offset)
+        line = bisect.bisect_right(self.line_starts, offset)
         return SourceLocation(self.file, line, offset - self.line_starts[line - 1] + 1)
 
     def _take(self) -> tuple[str, SourceLocation]:
@@ -252,17 +253,6 @@ class _Walker:
         if token in ("true", "false", "null"):
             return _Value(json.loads(token), "literal", where)
         return _Value(json.loads(token), "number", where)
-
-
-def _bisect_right(starts: list[int], offset: int) -> int:
-    lo, hi = 0, len(starts)
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if starts[mid] <= offset:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
 
 
 # --- checking against the domain -----------------------------------------------------

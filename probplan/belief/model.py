@@ -29,6 +29,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -81,7 +82,6 @@ class BeliefModel:
     effect_joint: np.ndarray  # int64 index into ``joint`` per entry, -1 if none
     joint: tuple[JointOutcome, ...]
     costs: np.ndarray  # int64 per action
-    generation_rank: np.ndarray  # int64 per action: its place in the discrete search's order
 
     @property
     def num_atoms(self) -> int:
@@ -90,6 +90,30 @@ class BeliefModel:
     @property
     def num_actions(self) -> int:
         return len(self.task.actions)
+
+    @cached_property
+    def generation_rank(self) -> np.ndarray:
+        """Each action's place in the order the discrete search lists applicable actions.
+
+        The discrete successor generator lists the applicable actions of a state in the
+        pre-order of its decision tree; on 0/1 beliefs the belief search breaks ties the same
+        way, so that it generates, and so expands, exactly what the discrete search does.
+        """
+        from probplan.search.successors import build_tree
+
+        task = self.task
+        root = build_tree(
+            [[(a, True) for a in act.pre_pos] + [(a, False) for a in act.pre_neg] for act in task.actions]
+        )
+        order: list[int] = []
+        stack = [root]
+        while stack:
+            here, children = stack.pop()
+            order.extend(here)
+            stack.extend(child for _, child in reversed(children))
+        rank = np.empty(len(order), dtype=np.int64)
+        rank[order] = np.arange(len(order))
+        return rank
 
     # --- applicability ---------------------------------------------------------------
 
@@ -197,31 +221,7 @@ def compile_model(task: Task) -> BeliefModel:
         effect_joint=np.array(joints_of_entries, dtype=np.int64),
         joint=tuple(joints),
         costs=np.fromiter((a.cost for a in task.actions), dtype=np.int64, count=len(task.actions)),
-        generation_rank=_generation_rank(task),
     )
-
-
-def _generation_rank(task: Task) -> np.ndarray:
-    """Where each action comes in the discrete search's successor order.
-
-    The discrete successor generator lists the applicable actions of a state in the
-    pre-order of its decision tree; belief search breaks applicability ties the same way,
-    so that on 0/1 beliefs it generates, and so expands, exactly what the discrete search does.
-    """
-    from probplan.search.successors import build_tree
-
-    root = build_tree(
-        [[(a, True) for a in act.pre_pos] + [(a, False) for a in act.pre_neg] for act in task.actions]
-    )
-    order: list[int] = []
-    stack = [root]
-    while stack:
-        here, children = stack.pop()
-        order.extend(here)
-        stack.extend(child for _, child in reversed(children))
-    rank = np.empty(len(order), dtype=np.int64)
-    rank[order] = np.arange(len(order))
-    return rank
 
 
 Term = tuple[tuple[int, ...], tuple[int, ...]]  # a conjunction: (true atoms, false atoms)

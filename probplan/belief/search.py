@@ -5,9 +5,10 @@ the heuristic h, the summed cost of its attempts is g.  Expanding a node compute
 applicability of every action at once, keeps the actions with applicability ≥
 ``min_applicability`` (an attempt below it shaves a hair off the distance and, chained,
 gives plans of hundreds of useless steps), ranks them by applicability (ties by action
-order) and attempts them all in one batch.  A successor differs from its parent in a few
-atoms, so its distance, its count of violated goal atoms and its duplicate key are updated
-from the parent's on those atoms only.
+order; on crisp beliefs, in the order the discrete search lists them) and attempts them all
+in one batch.  A successor differs from its parent in a few atoms, so its distance, its
+count of violated goal atoms and its duplicate key are updated from the parent's on those
+atoms only.
 
 Duplicate detection bins every atom's probability into ``duplicate_bins`` equal bins (2
 bins: the belief thresholded at 0.5) and treats beliefs with equal bins as one node; finer
@@ -267,8 +268,9 @@ class _Search:
         candidates = np.flatnonzero((app >= options.min_applicability) & (app > 0.0))
         if len(candidates) == 0:
             return None
-        # by applicability, ties in the order the discrete search generates successors
-        candidates = candidates[np.lexsort((model.generation_rank[candidates], -app[candidates]))]
+        # by applicability; ties in action order, on crisp beliefs in the discrete search's order
+        ties = self.model.generation_rank[candidates] if self.crisp else candidates
+        candidates = candidates[np.lexsort((ties, -app[candidates]))]
         k = len(candidates)
         rows, atoms, values = model.attempt_changes(p, candidates, app[candidates])
         old = p[atoms]

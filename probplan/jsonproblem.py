@@ -166,7 +166,7 @@ def belief_problem(task: Task, problem: ProbabilisticProblem) -> BeliefProblem:
     goal = GoalDistribution(
         atoms=goal_atoms,
         index=np.array([index.get(t, -1) for t in goal_atoms], dtype=np.int64),
-        # absent from the task means never changed: its truth is its initial one (0 or 1)
+        # absent from the task means never changed: it keeps its initial probability
         constant=np.array([init.get(t, 0.0) for t in goal_atoms], dtype=np.float64),
         target=np.array([a.probability for a in problem.goal], dtype=np.float64),
     )

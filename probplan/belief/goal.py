@@ -2,9 +2,8 @@
 
 A JSON goal lists atoms with target probabilities t; unlisted atoms are free.  Each goal
 atom has a *wanted value*: true when t ≥ 0.5, false otherwise.  A goal atom that grounding
-removed from the task (static, or never reachable) has a constant probability, its initial
-one (0 or 1: atoms with uncertain initial truth always stay in the task), and still counts
-in every distance.
+removed from the task (static, unreachable, or read and changed by nothing) never changes:
+it keeps its initial probability, and still counts in every distance.
 
 Distances (smaller is closer; all are sums over the goal atoms, so they are heuristics in
 the classical sense):

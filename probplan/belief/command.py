@@ -233,15 +233,7 @@ def _belief_report(
 def _emit(args, belief, result: SearchResult, times, report, task=None) -> int:
     from probplan.commands.report import emit
 
-    if not args.quiet and not args.json:
-        print(
-            f"; belief: {report['distance']} distance {report['initial_distance']:.4f} -> "
-            f"{report['final_distance']:.4f}, goal probability "
-            f"{report['initial_goal_probability']:.4g} -> {report['goal_probability']:.4g}, "
-            f"goal test {'passed' if report['goal_test'] else 'not passed'}",
-            file=sys.stderr,
-        )
-    return emit(
+    code = emit(
         task or belief.task,
         dataclasses.replace(result, statistics={}),
         times,
@@ -250,3 +242,13 @@ def _emit(args, belief, result: SearchResult, times, report, task=None) -> int:
         quiet=args.quiet,
         extra={"belief": report},
     )
+    if not args.quiet and not args.json:
+        sys.stdout.flush()  # the plan first, then what it does to the belief
+        print(
+            f"; belief: {report['distance']} distance {report['initial_distance']:.4f} -> "
+            f"{report['final_distance']:.4f}, goal probability "
+            f"{report['initial_goal_probability']:.4g} -> {report['goal_probability']:.4g}, "
+            f"goal test {'passed' if report['goal_test'] else 'not passed'}",
+            file=sys.stderr,
+        )
+    return code

@@ -18,8 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from probplan.commands.report import StageTimes
-from probplan.ground import GroundingStatistics
-from probplan.ground import ground as _ground
+from probplan.ground import GroundingStatistics, ground  # ground is re-exported
 from probplan.pddl import syntax as ast
 from probplan.pddl.parser import load_domain, load_problem
 from probplan.task import Task
@@ -35,20 +34,6 @@ def load(domain_path: str | Path, problem_path: str | Path) -> tuple[ast.Domain,
     """Parse a domain and a PDDL problem and check them against each other."""
     domain = load_domain(domain_path)
     return domain, load_problem(problem_path, domain)
-
-
-def ground(
-    domain: ast.Domain,
-    problem: ast.Problem,
-    uncertain: Iterable[ast.Atom] = (),
-    *,
-    prune_irrelevant: bool = True,
-    statistics: GroundingStatistics | None = None,
-) -> Task:
-    """Ground to a compiled task; ``uncertain`` init atoms are never treated as static."""
-    return _ground(
-        domain, problem, uncertain, prune_irrelevant=prune_irrelevant, statistics=statistics
-    )
 
 
 def load_task(

@@ -87,8 +87,8 @@ class _Keys:
     def __init__(self, num_atoms: int, bins: int) -> None:
         rng = np.random.default_rng(20190401)  # fixed: same input, same search, every run
         self.bins = bins
-        self.high = rng.integers(0, 2**63, size=(num_atoms, bins), dtype=np.uint64) * 2 + 1
-        self.low = rng.integers(0, 2**63, size=(num_atoms, bins), dtype=np.uint64)
+        self.high = rng.integers(0, 2**64, size=(num_atoms, bins), dtype=np.uint64)
+        self.low = rng.integers(0, 2**64, size=(num_atoms, bins), dtype=np.uint64)
 
     def binned(self, values: np.ndarray) -> np.ndarray:
         return np.minimum(values * self.bins, self.bins - 1).astype(np.int64)
@@ -133,6 +133,12 @@ def search(
     crisp: bool,
     progress: Callable[[str], None] | None = None,
 ) -> SearchResult:
+    """Search from ``initial`` towards ``goal``; ``crisp`` says the problem is all 0/1.
+
+    The plan is a tuple of indices into the task's actions.  ``statistics`` holds
+    ``goal_reached`` (the last node passes the goal test), ``stopped`` (``goal``,
+    ``patience``, ``exhausted`` or ``limit``) and ``best_distance`` (of the closest node).
+    """
     return _Search(model, goal, initial, options, limits, crisp, progress).run()
 
 

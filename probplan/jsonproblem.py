@@ -11,10 +11,9 @@ walker over the (then known to be valid) text recovers where each key and value 
 which ``json`` does not report, and sees duplicate keys, which ``json`` silently merges.
 
 Grounding builds a syntax-tree problem whose initial state is every atom with p > 0 (relaxed
-reachability from the atoms that are possibly true), marks the atoms with 0 < p < 1 as
-uncertain (they stay atoms of the task even when no action changes them); a goal atom the
-task lacks is static or unreachable, and keeps its initial truth (see
-:func:`ground_json_problem` for what relevance pruning may remove).
+reachability from the atoms that are possibly true) and marks the atoms with 0 < p < 1 as
+uncertain, so that grounding never takes them for static truths; a goal atom the task lacks
+never changes and keeps its initial probability (see :func:`ground_json_problem`).
 """
 
 from __future__ import annotations

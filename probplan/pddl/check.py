@@ -20,7 +20,6 @@ what is supported by use, so these are warnings for the caller to print, never e
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 
@@ -82,9 +81,17 @@ def check_problem(domain: Domain, problem: Problem) -> None:
 # --- names and types -------------------------------------------------------------------
 
 
-def _suggestion(name: str, candidates: Iterable[str]) -> str:
+def closest_name(name: str, candidates: Iterable[str]) -> str | None:
+    """The candidate a misspelt name most likely meant, if one is close enough."""
+    import difflib  # only error messages need it; start-up time counts
+
     matches = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    return f" (did you mean {matches[0]!r}?)" if matches else ""
+    return matches[0] if matches else None
+
+
+def _suggestion(name: str, candidates: Iterable[str]) -> str:
+    match = closest_name(name, candidates)
+    return f" (did you mean {match!r}?)" if match else ""
 
 
 def _listing(names: Iterable[str], limit: int = 8) -> str:

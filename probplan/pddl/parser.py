@@ -21,7 +21,6 @@ arity, types) are :mod:`probplan.pddl.check`; the ``load_*`` functions run them.
 from __future__ import annotations
 
 import bisect
-import difflib
 import os
 import re
 import threading
@@ -975,6 +974,8 @@ def _acceptable(error: UnexpectedToken | UnexpectedEOF) -> set[str]:
 
 def _hint(error: UnexpectedToken, value: str, expected: Any, start: str) -> str:
     """A guess at the mistake behind a syntax error, where one is likely."""
+    from probplan.pddl.check import closest_name
+
     if set(expected) <= {"$END", "<END-OF-FILE>"} and value == ")":
         return " (unbalanced parentheses: this ')' closes nothing)"
     if "DOMAIN" in expected and value == "problem" and start == "domain":
@@ -985,18 +986,18 @@ def _hint(error: UnexpectedToken, value: str, expected: Any, start: str) -> str:
     if value in _KNOWN_KEYWORDS and value not in spellings:
         return f" (a ')' missing before {value!r}?)"
     if value.startswith(":") and spellings:
-        guess = difflib.get_close_matches(value, spellings, n=1, cutoff=0.6)
+        guess = closest_name(value, spellings)
         known = "section" if any(t in _SECTION_TERMINALS for t in expected) else "keyword"
-        return f" (unknown {known} {value!r}" + (f"; did you mean {guess[0]!r}?)" if guess else ")")
+        return f" (unknown {known} {value!r}" + (f"; did you mean {guess!r}?)" if guess else ")")
     if spellings:
-        guess = difflib.get_close_matches(value, spellings, n=1, cutoff=0.6)
+        guess = closest_name(value, spellings)
         if guess:
-            return f" (did you mean {guess[0]!r}?)"
+            return f" (did you mean {guess!r}?)"
     previous = _previous_token(error)
     if previous is not None and previous.type.endswith("_NAME"):
-        guess = difflib.get_close_matches(previous.value, _KEYWORDS, n=1, cutoff=0.6)
+        guess = closest_name(previous.value, _KEYWORDS)
         if guess:
-            return f" ({previous.value!r} was read as a name; did you mean {guess[0]!r}?)"
+            return f" ({previous.value!r} was read as a name; did you mean {guess!r}?)"
     return ""
 
 

@@ -33,6 +33,8 @@ class Box:
     def footprint_radius(self) -> float:
         return math.hypot(self.half_extents[0], self.half_extents[1])
 
+    centre_of_mass = (0.0, 0.0, 0.0)
+
     @cached_property
     def support_points(self) -> np.ndarray:
         return box_corners(self.half_extents)
@@ -58,6 +60,8 @@ class Cylinder:
     @property
     def footprint_radius(self) -> float:
         return self.radius
+
+    centre_of_mass = (0.0, 0.0, 0.0)
 
     @cached_property
     def support_points(self) -> np.ndarray:
@@ -122,6 +126,20 @@ class ConvexMesh:
     def half_height(self) -> float:
         return max(v[2] for v in self.vertices)
 
+    @cached_property
+    def centre_of_mass(self) -> tuple[float, float, float]:
+        """The solid's centroid (a pyramid's is a quarter up, not half): where Bullet must
+        put the mass, or the body rocks on its base for ever."""
+        corners = np.array(self.vertices)
+        volume, moment = 0.0, np.zeros(3)
+        for face in self.faces:
+            a, b, c = corners[list(face)]
+            v = float(np.dot(a, np.cross(b, c))) / 6.0  # signed volume of (origin, a, b, c)
+            volume += v
+            moment += v * (a + b + c) / 4.0
+        x, y, z = moment / volume
+        return (float(x), float(y), float(z))
+
     @property
     def footprint_radius(self) -> float:
         return max(math.hypot(v[0], v[1]) for v in self.vertices)
@@ -171,6 +189,8 @@ class Bin:
     @property
     def outer(self) -> float:
         return self.inner + 2 * self.wall
+
+    centre_of_mass = (0.0, 0.0, 0.0)  # static: the mass never matters
 
     def build(self, client: int, rgba: Rgba) -> tuple[int, int]:
         half_outer, t = self.outer / 2, self.wall / 2

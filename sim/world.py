@@ -93,7 +93,13 @@ class World:
             self._shapes[key] = shape.build(self.client, rgba)
         collision, visual = self._shapes[key]
         body = p.createMultiBody(
-            mass, collision, visual, list(position), list(orientation), physicsClientId=self.client
+            mass,
+            collision,
+            visual,
+            list(position),
+            list(orientation),
+            baseInertialFramePosition=list(shape.centre_of_mass),
+            physicsClientId=self.client,
         )
         p.changeVisualShape(body, -1, rgbaColor=list(rgba), physicsClientId=self.client)
         if mass > 0:
@@ -183,26 +189,29 @@ class World:
     # --- time ---------------------------------------------------------------------------
 
     def settle(self, bodies: tuple[int, ...], max_steps: int | None = None) -> int:
-        """Step until ``bodies`` are at rest or the step budget is spent; the steps taken."""
+        """Step until ``bodies`` are at rest or the step budget is spent; the steps taken.
+
+        Rest is judged on how far the poses moved between two checks, not on the reported
+        velocities: Bullet puts resting bodies to sleep with their last velocity still set.
+        """
         physics = self.physics
         budget = physics.settle_max_steps if max_steps is None else max_steps
         c = self.client
         steps = 0
+        before = self.poses(bodies)
         while steps < budget:
-            for _ in range(min(physics.settle_check_every, budget - steps)):
+            chunk = min(physics.settle_check_every, budget - steps)
+            for _ in range(chunk):
                 p.stepSimulation(physicsClientId=c)
-            steps += min(physics.settle_check_every, budget - steps)
-            if self._at_rest(bodies):
+            steps += chunk
+            after = self.poses(bodies)
+            seconds = chunk * physics.time_step
+            moved = np.abs(after[:, :3] - before[:, :3]).max(initial=0.0)
+            turned = 2 * np.abs(after[:, 3:] - before[:, 3:]).max(initial=0.0)  # ~ angle for small turns
+            if moved <= physics.rest_linear * seconds and turned <= physics.rest_angular * seconds:
                 break
+            before = after
         return steps
-
-    def _at_rest(self, bodies: tuple[int, ...]) -> bool:
-        physics = self.physics
-        for body in bodies:
-            linear, angular = p.getBaseVelocity(body, physicsClientId=self.client)
-            if max(map(abs, linear)) > physics.rest_linear or max(map(abs, angular)) > physics.rest_angular:
-                return False
-        return True
 
     # --- pictures -----------------------------------------------------------------------
 

@@ -300,3 +300,29 @@ def test_other_scene_sizes_start_at_rest_and_execute_as_predicted(make_env):
             action = choices[rng.integers(len(choices))]
             assert env.execute(action.name).succeeded
             assert observed(env, task) == task.successor(before, action), action.name
+
+
+def test_placements_come_to_rest_before_the_step_budget():
+    steps = []
+    with ObjectSortingEnv() as env:
+        settle = env.world.settle
+
+        def counted(*args, **kwargs):
+            steps.append(settle(*args, **kwargs))
+            return steps[-1]
+
+        env.world.settle = counted
+        for seed in (1, 8, 9, 13):  # scenes where a resting pyramid once kept "moving"
+            env.reset(seed=seed)
+            for i in range(8):
+                target = f"container_{env.task.target(i)}"
+                for action in (f"(pick-from-table item_{i})", f"(put-in item_{i} {target})"):
+                    env.execute(action)
+        assert max(steps) < env.world.physics.settle_max_steps, sorted(steps)[-5:]
+
+
+def test_convex_shapes_carry_their_mass_at_the_centroid():
+    from sim.shapes import ConvexMesh
+
+    assert np.allclose(ConvexMesh.pyramid(0.04, 0.04).centre_of_mass, (0.0, 0.0, -0.01))  # a quarter up
+    assert np.allclose(ConvexMesh.prism(3, 0.025, 0.04).centre_of_mass, (0.0, 0.0, 0.0), atol=1e-12)

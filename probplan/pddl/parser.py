@@ -21,6 +21,7 @@ arity, types) are :mod:`probplan.pddl.check`; the ``load_*`` functions run them.
 from __future__ import annotations
 
 import bisect
+import gc
 import os
 import re
 import threading
@@ -206,13 +207,25 @@ def _lower(text: str) -> str:
 
 
 def _parse(text: str, file: str, start: str) -> Any:
-    with _lock, _source_context({file: text}):
-        parser, builder = _get_parser()
-        builder.file = file
-        try:
-            return parser.parse(_lower(text), start=start)
-        except UnexpectedInput as error:
-            raise _syntax_error(error, text, file, start) from None
+    """Parse with the cyclic garbage collector paused.
+
+    A large problem is tens of thousands of small frozen objects, none in a cycle; with
+    the collector running, each allocation burst makes it traverse the whole growing
+    heap (visitall problem40: 95-180 ms instead of 55-75 ms when the trees are kept).
+    """
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        with _lock, _source_context({file: text}):
+            parser, builder = _get_parser()
+            builder.file = file
+            try:
+                return parser.parse(_lower(text), start=start)
+            except UnexpectedInput as error:
+                raise _syntax_error(error, text, file, start) from None
+    finally:
+        if collecting:
+            gc.enable()
 
 
 # --- building the tree -----------------------------------------------------------------

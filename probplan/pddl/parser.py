@@ -25,6 +25,8 @@ import gc
 import os
 import re
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -118,7 +120,7 @@ def load_problem(path: str | os.PathLike[str], domain: Domain | None = None) -> 
     return problem
 
 
-def read_source(path: str, kind: str = "input") -> str:
+def read_source(path: str | os.PathLike[str], kind: str = "input") -> str:
     """A PDDL file's text; a missing or unreadable file is an input error naming the path.
 
     Old IPC files carry Latin-1 bytes in comments, so undecodable UTF-8 falls back to
@@ -127,42 +129,45 @@ def read_source(path: str, kind: str = "input") -> str:
     try:
         data = Path(path).read_bytes()
     except FileNotFoundError:
-        raise InputError(f"cannot read {kind} file {path!r}: no such file") from None
+        raise InputError(f"cannot read {kind} file '{path}': no such file") from None
     except IsADirectoryError:
-        raise InputError(f"cannot read {kind} file {path!r}: it is a directory") from None
+        raise InputError(f"cannot read {kind} file '{path}': it is a directory") from None
     except OSError as error:
-        raise InputError(f"cannot read {kind} file {path!r}: {error.strerror}") from None
+        raise InputError(f"cannot read {kind} file '{path}': {error.strerror}") from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError:
         return data.decode("latin-1")
 
 
-class _source_context:  # noqa: N801 -- used as a context manager, reads like a function
+@contextmanager
+def _source_context(texts: dict[str, str]) -> Iterator[None]:
     """Attach the offending source line to an error raised inside, when it has none.
 
     The checks see only the tree; the loaders know the text, so they add the context.
     """
-
-    def __init__(self, texts: dict[str, str]) -> None:
-        self.texts = texts
-
-    def __enter__(self) -> None:
-        return None
-
-    def __exit__(self, kind: Any, error: Any, traceback: Any) -> bool:
-        if isinstance(error, ProbplanError) and error.context is None and error.location:
-            text = self.texts.get(error.location.file)
-            if text is not None:
-                error.context = source_context(text, error.location.line, error.location.column)
-        return False
+    try:
+        yield
+    except ProbplanError as error:
+        text = texts.get(error.location.file) if error.location else None
+        if error.context is None and text is not None:
+            error.context = source_context(text, error.location.line, error.location.column)
+        raise
 
 
 # --- the parser object -----------------------------------------------------------------
 
 
-def _cache_file() -> str | bool:
-    """Where lark keeps the built parser; ``False`` (rebuild each time) if not writable."""
+def _cache_file(grammar: str) -> str | bool:
+    """Where lark keeps the built parser; ``False`` (rebuild each time) if not writable.
+
+    The name holds the grammar's and lark's versions, so that checkouts with different
+    grammars do not overwrite each other's cache at every start.
+    """
+    import hashlib
+
+    import lark
+
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     directory = os.path.join(base, "probplan")
     try:
@@ -171,9 +176,8 @@ def _cache_file() -> str | bool:
         return False
     if not os.access(directory, os.W_OK | os.X_OK):
         return False
-    import lark
-
-    return os.path.join(directory, f"pddl-grammar-lark{lark.__version__}.cache")
+    digest = hashlib.sha256(grammar.encode()).hexdigest()[:16]
+    return os.path.join(directory, f"pddl-grammar-{digest}-lark{lark.__version__}.cache")
 
 
 _lock = threading.Lock()
@@ -185,14 +189,15 @@ def _get_parser() -> tuple[Lark, _TreeBuilder]:
     global _parser, _builder
     if _parser is None or _builder is None:
         builder = _TreeBuilder()
+        grammar = GRAMMAR_FILE.read_text()
         _parser = Lark(
-            GRAMMAR_FILE.read_text(),
+            grammar,
             parser="lalr",
             lexer="contextual",
             start=["domain", "problem"],
             maybe_placeholders=True,
             transformer=builder,
-            cache=_cache_file(),
+            cache=_cache_file(grammar),
         )
         _builder = builder
     return _parser, _builder

@@ -215,8 +215,9 @@ def _parse(text: str, file: str, start: str) -> Any:
     """Parse with the cyclic garbage collector paused.
 
     A large problem is tens of thousands of small frozen objects, none in a cycle; with
-    the collector running, each allocation burst makes it traverse the whole growing
-    heap (visitall problem40: 95-180 ms instead of 55-75 ms when the trees are kept).
+    the collector running, its passes over the growing heap cost time for nothing
+    (visitall problem40 in a fresh process: 94 ms instead of 83, more when earlier
+    trees are still alive).
     """
     collecting = gc.isenabled()
     gc.disable()

@@ -837,25 +837,14 @@ _SECTION_TERMINALS = frozenset(
         "_EFFECT",
     }
 )
-_KNOWN_KEYWORDS = frozenset(
-    {
-        ":requirements",
-        ":types",
-        ":constants",
-        ":predicates",
-        ":functions",
-        ":action",
-        ":derived",
-        ":parameters",
-        ":precondition",
-        ":effect",
-        ":domain",
-        ":objects",
-        ":init",
-        ":goal",
-        ":metric",
-    }
-)
+_SECTIONS_OF = {
+    "domain": frozenset(
+        {":requirements", ":types", ":constants", ":predicates", ":functions", ":action"} | {":derived"}
+    ),
+    "problem": frozenset({":domain", ":requirements", ":objects", ":init", ":goal", ":metric"}),
+}
+_ACTION_KEYWORDS = frozenset({":parameters", ":precondition", ":effect"})
+_KNOWN_KEYWORDS = _SECTIONS_OF["domain"] | _SECTIONS_OF["problem"] | _ACTION_KEYWORDS
 _KEYWORDS = (
     "and",
     "or",
@@ -966,7 +955,7 @@ def _syntax_error(error: UnexpectedInput, text: str, file: str, start: str) -> I
         first = (_FIRST_ATOM if token.type in _FLAT else _FIRST_WORD).match(text, token.start_pos)
         found = f"'{first[0] if first else token}'"
         word = _lower(first[0]) if first else str(token)
-        hint = _hint(error, word, expected, start)
+        hint = _hint(error, word, expected, start, text)
     else:
         assert isinstance(error, UnexpectedCharacters)
         line, column = error.line, error.column
@@ -991,19 +980,31 @@ def _acceptable(error: UnexpectedToken | UnexpectedEOF) -> set[str]:
     return set(error.expected)
 
 
-def _hint(error: UnexpectedToken, value: str, expected: Any, start: str) -> str:
+def _hint(error: UnexpectedToken, value: str, expected: Any, start: str, text: str) -> str:
     """A guess at the mistake behind a syntax error, where one is likely."""
     from probplan.pddl.check import closest_name
 
-    if set(expected) <= {"$END", "<END-OF-FILE>"} and value == ")":
-        return " (unbalanced parentheses: this ')' closes nothing)"
+    at_end = set(expected) <= {"$END", "<END-OF-FILE>"}
+    if at_end:
+        closed = _last_close_paren(text, error.token.start_pos)
+        if value == ")":
+            return " (unbalanced parentheses: this ')' closes nothing)"
+        if closed:
+            return f" (the file's outer list ended at {closed[0]}:{closed[1]}: a ')' too many?)"
     if "DOMAIN" in expected and value == "problem" and start == "domain":
         return " (this is a problem file, not a domain file)"
     if "PROBLEM" in expected and value == "domain" and start == "problem":
         return " (this is a domain file, not a problem file)"
     spellings = [s for s in map(_spelling, expected) if s]
     if value in _KNOWN_KEYWORDS and value not in spellings:
-        return f" (a ')' missing before {value!r}?)"
+        if "LPAR" in expected:  # still inside a list of conditions or effects
+            return f" (a ')' missing before {value!r}?)"
+        other = "problem" if start == "domain" else "domain"
+        if value in _SECTIONS_OF[other] and value not in _SECTIONS_OF[start]:
+            return f" ({value!r} is a section of a {other}, not of a {start})"
+        if value in _ACTION_KEYWORDS and "RPAR" in expected:
+            return " (an action has :parameters, :precondition and :effect, once each, in order)"
+        return ""
     if value.startswith(":") and spellings:
         guess = closest_name(value, spellings)
         known = "section" if any(t in _SECTION_TERMINALS for t in expected) else "keyword"
@@ -1017,7 +1018,21 @@ def _hint(error: UnexpectedToken, value: str, expected: Any, start: str) -> str:
         guess = closest_name(previous.value, _KEYWORDS)
         if guess:
             return f" ({previous.value!r} was read as a name; did you mean {guess!r}?)"
+    if value == "(" and "RPAR" in expected and "LPAR" not in expected:
+        return " (a ')' missing before it?)"
     return ""
+
+
+def _last_close_paren(text: str, before: int | None) -> tuple[int, int] | None:
+    """Line and column of the last ')' before an offset, outside comments."""
+    if before is None:
+        return None
+    code = [line.split(";", 1)[0] for line in text[:before].split("\n")]
+    for row in range(len(code) - 1, -1, -1):
+        column = code[row].rfind(")")
+        if column >= 0:
+            return row + 1, column + 1
+    return None
 
 
 def _previous_token(error: UnexpectedToken) -> Token | None:

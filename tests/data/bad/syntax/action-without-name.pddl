@@ -1,0 +1,9 @@
+; expect error at ":parameters": expected an action name, found ':parameters'
+(define (domain bw)
+  (:requirements :strips :typing)
+  (:types block)
+  (:predicates (on ?x - block ?y - block) (clear ?x - block) (handempty) (holding ?x - block))
+  (:action
+    :parameters (?x ?y - block)
+    :precondition (and (holding ?x) (clear ?y))
+    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y))))

@@ -1,0 +1,10 @@
+; expect error at ":init": ':init' is a section of a problem, not of a domain
+(define (domain bw)
+  (:requirements :strips :typing)
+  (:types block)
+  (:predicates (on ?x - block ?y - block) (clear ?x - block) (handempty) (holding ?x - block))
+  (:init (handempty))
+  (:action stack
+    :parameters (?x ?y - block)
+    :precondition (and (holding ?x) (clear ?y))
+    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y))))

@@ -71,9 +71,7 @@ def plan(
             f"search {search} takes no heuristic (got {heuristic}); use gbfs, astar or wastar"
         )
     if heuristic is not None and heuristic not in HEURISTICS:
-        raise InputError(
-            f"unknown heuristic {heuristic!r}; expected one of {', '.join(HEURISTICS)}"
-        )
+        raise InputError(f"unknown heuristic {heuristic!r}; expected one of {', '.join(HEURISTICS)}")
     if preferred and heuristic != "hff":
         raise UnsupportedFeature(f"preferred operators need hff, not {heuristic}")
     if search == "wastar" and not weight >= 1:

@@ -73,7 +73,12 @@ def best_first_search(
     with_preferred = getattr(heuristic, "with_preferred", None) if use_preferred else None
     key, reopen = order.key, order.reopen
     applicable, keep, add, apply, plain, costs, is_goal = (
-        model.applicable, model.keep, model.add, model.apply, model.plain, model.costs,
+        model.applicable,
+        model.keep,
+        model.add,
+        model.apply,
+        model.plain,
+        model.costs,
         model.is_goal,
     )
     initial = model.initial
@@ -92,20 +97,20 @@ def best_first_search(
     best_h = h
     f_bound = None
     monitor.report(f"initial h {h}")
-    countdown = check_every
+    countdown = 1
     while queue:
         queued_g, state = queue.pop()
         g = best_g[state]
         if state in closed or (reopen and queued_g > g):
             continue  # queued twice, or stale: a cheaper path was queued since
-        closed.add(state)
-        expanded += 1
         countdown -= 1
         if not countdown:
-            countdown = check_every
             stop = monitor.check(expanded, generated, evaluated)
             if stop is not None:
                 return monitor.result(stop, initial_h=h_of[initial])
+            countdown = monitor.countdown(expanded, check_every)
+        closed.add(state)
+        expanded += 1
         if order.reports_f:
             f = g + h_of[state]
             if f_bound is None or f > f_bound:

@@ -26,26 +26,29 @@ def breadth_first_search(model: SuccessorGenerator, monitor: Monitor) -> SearchR
     parents: dict[int, int | None] = {initial: None}
     goal_pos, goal_neg = model.goal_pos, model.goal_neg
     applicable, keep, add, apply, plain = (
-        model.applicable, model.keep, model.add, model.apply, model.plain,
+        model.applicable,
+        model.keep,
+        model.add,
+        model.apply,
+        model.plain,
     )
     expanded = generated = 0
-    countdown = _CHECK_EVERY
+    countdown = 1
     layer = [initial]
     depth = 0
     while layer:
         if depth:
-            monitor.check(expanded, generated)
             monitor.report(f"{len(layer)} states at depth {depth}")
         next_layer: list[int] = []
         push = next_layer.append
         for state in layer:
-            expanded += 1
             countdown -= 1
             if not countdown:
-                countdown = _CHECK_EVERY
                 stop = monitor.check(expanded, generated)
                 if stop is not None:
                     return monitor.result(stop)
+                countdown = monitor.countdown(expanded, _CHECK_EVERY)
+            expanded += 1
             actions = applicable(state)
             generated += len(actions)
             for action in actions:

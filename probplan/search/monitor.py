@@ -52,6 +52,12 @@ class Monitor:
             return Status.UNSOLVED
         return None
 
+    def countdown(self, expanded: int, every: int) -> int:
+        """How many expansions to go before the next :meth:`check`: ``every``, or fewer
+        so that an expansion limit stops the search exactly at it."""
+        limit = self.limits.max_expansions
+        return every if limit is None else max(1, min(every, limit - expanded))
+
     def check_deadline(self) -> None:
         """For heuristics whose single evaluation can take long: raise when time is up."""
         deadline = self.limits.deadline
@@ -61,9 +67,8 @@ class Monitor:
     def report(self, event: str) -> None:
         if self.progress is None:
             return
-        line = (
-            f"[{self.elapsed():8.2f}s] expanded {self.expanded}, generated {self.generated}"
-            + (f", evaluated {self.evaluated}" if self.evaluated else "")
+        line = f"[{self.elapsed():8.2f}s] expanded {self.expanded}, generated {self.generated}" + (
+            f", evaluated {self.evaluated}" if self.evaluated else ""
         )
         self.progress(f"{line}{'; ' + event if event else ''}")
 

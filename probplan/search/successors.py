@@ -75,8 +75,7 @@ class SuccessorGenerator:
         best = -1
         for action in self.applicable(state):
             if self.apply(state, action) == successor and (
-                best < 0
-                or (self.costs[action], action) < (self.costs[best], best)
+                best < 0 or (self.costs[action], action) < (self.costs[best], best)
             ):
                 best = action
         if best < 0:
@@ -89,7 +88,7 @@ class SuccessorGenerator:
         while (parent := parents[chain[-1]]) is not None:
             chain.append(parent)
         chain.reverse()
-        return tuple(self.transition(s, t) for s, t in zip(chain, chain[1:]))
+        return tuple(self.transition(s, t) for s, t in zip(chain, chain[1:], strict=False))
 
     def plan_cost(self, plan: Sequence[int]) -> int:
         return sum(self.costs[action] for action in plan)

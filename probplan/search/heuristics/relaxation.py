@@ -28,6 +28,12 @@ from probplan.task import Task
 INFINITY = float("inf")
 
 
+# hadd packs an operator's count of unsettled preconditions and its cost so far into one
+# int, count * _PACK + cost: settling a precondition of cost c is one subtraction, and the
+# operator fires when the packed value drops below _PACK.  (Costs stay far below 2**62.)
+_PACK = 1 << 62
+
+
 class RelaxedExploration:
     def __init__(self, task: Task) -> None:
         relaxed = RelaxedTask.of(task)
@@ -40,7 +46,8 @@ class RelaxedExploration:
         self._relevant = relevant  # facts that matter: goal facts and preconditions
         self._unreached = [INFINITY] * relaxed.num_facts
         self._no_supporter = [-1] * relaxed.num_facts
-        self._pre_counts = [len(pre) for pre in relaxed.pre]
+        self._counts = [len(pre) for pre in relaxed.pre]
+        self._packed = [len(pre) * _PACK + c for pre, c in zip(relaxed.pre, relaxed.cost, strict=True)]
         self._free_operators = [op for op, pre in enumerate(relaxed.pre) if not pre]
         self._is_goal = [False] * relaxed.num_facts
         for fact in relaxed.goal:
@@ -48,65 +55,73 @@ class RelaxedExploration:
 
     def explore(self, state: int, additive: bool) -> tuple[list, list[int]] | None:
         """Fact costs and best supporters (-1 for the state's facts), or None if the goal is
-        relaxed-unreachable.  Only facts settled before the last goal fact are final."""
+        relaxed-unreachable.  Only facts settled before the last goal fact are final.
+
+        The queue is a dict from cost to the facts reached at that cost, with a heap of the
+        distinct costs: far fewer heap operations than facts.
+        """
         relaxed = self.relaxed
         cost = self._unreached[:]
         supporter = self._no_supporter[:]
-        unsatisfied = self._pre_counts[:]
-        accumulated = list(relaxed.cost)
-        op_cost, op_add, preconditions_of, is_goal = (
-            relaxed.cost, relaxed.add, relaxed.preconditions_of, self._is_goal,
+        counter = self._packed[:] if additive else self._counts[:]
+        op_cost, op_add, consumers, is_goal = (
+            relaxed.cost,
+            relaxed.add,
+            relaxed.preconditions_of,
+            self._is_goal,
         )
-        settled_now = self.positions(relaxed.facts_mask(state) & self._relevant)
-        for fact in settled_now:
+        start = self.positions(relaxed.facts_mask(state) & self._relevant)
+        for fact in start:
             cost[fact] = 0
-        goals_left = len(relaxed.goal)
-        heap: list[tuple[int, int]] = []
+        buckets = {0: start}
+        keys = [0]
         for op in self._free_operators:
-            c = op_cost[op]
-            for fact in op_add[op]:
-                if c < cost[fact]:
-                    cost[fact] = c
-                    supporter[fact] = op
-                    if c:
-                        heappush(heap, (c, fact))
+            reached = op_cost[op]
+            for effect in op_add[op]:
+                if reached < cost[effect]:
+                    cost[effect] = reached
+                    supporter[effect] = op
+                    bucket = buckets.get(reached)
+                    if bucket is None:
+                        buckets[reached] = [effect]
+                        heappush(keys, reached)
                     else:
-                        settled_now.append(fact)
+                        bucket.append(effect)
+        goals_left = len(relaxed.goal)
         if not goals_left:
             return cost, supporter
-        next_zero = 0
-        while True:
-            if next_zero < len(settled_now):  # cost-0 facts first: a list, not the heap
-                fact = settled_now[next_zero]
-                next_zero += 1
-                c = 0
-            elif heap:
-                c, fact = heappop(heap)
-                if c > cost[fact]:
-                    continue  # superseded by a cheaper entry
-            else:
-                return None
-            if is_goal[fact]:
-                goals_left -= 1
-                if not goals_left:
-                    return cost, supporter
-            for op in preconditions_of[fact]:
-                left = unsatisfied[op] - 1
-                unsatisfied[op] = left
-                if additive:
-                    reached = accumulated[op] + c
-                    accumulated[op] = reached
-                else:
-                    reached = op_cost[op] + c  # facts settle by cost: c is the max so far
-                if not left:
+        while keys:
+            c = heappop(keys)
+            for fact in buckets.pop(c):
+                if cost[fact] < c:
+                    continue  # reached more cheaply since
+                if is_goal[fact]:
+                    goals_left -= 1
+                    if not goals_left:
+                        return cost, supporter
+                for op in consumers[fact]:
+                    if additive:
+                        reached = counter[op] - _PACK + c
+                        counter[op] = reached
+                        if reached >= _PACK:
+                            continue
+                    else:
+                        left = counter[op] - 1
+                        counter[op] = left
+                        if left:
+                            continue
+                        reached = op_cost[op] + c  # facts settle by cost: c is the max
                     for effect in op_add[op]:
                         if reached < cost[effect]:
                             cost[effect] = reached
                             supporter[effect] = op
-                            if reached:
-                                heappush(heap, (reached, effect))
+                            bucket = buckets.get(reached)
+                            if bucket is None:
+                                buckets[reached] = [effect]
+                                heappush(keys, reached)
                             else:
-                                settled_now.append(effect)
+                                bucket.append(effect)
+        return None
 
 
 class HMax:

@@ -1,0 +1,155 @@
+"""``probplan solve DOMAIN PROBLEM``: plan for a PDDL problem, or hand a .json one to the belief planner.
+
+A ``.pddl`` problem goes parse → ground → discrete search (probplan.search); a ``.json``
+problem goes to ``probplan.belief.command.run_solve`` with the same options.  The plan goes
+to stdout (and ``--plan-file``) in the IPC format, progress and statistics to stderr, or
+one JSON object with ``--json`` (probplan.commands.report).
+
+The limits hold for the whole process, parsing and grounding included:
+
+- ``--time-limit``: the search polls a deadline, and a timer signal a moment after it
+  interrupts whatever stage is still running (a long grounding, one slow heuristic
+  evaluation).  Either way: status ``timeout``, exit 23.  The clock starts when the command
+  starts; the interpreter's start-up before it takes a few hundredths of a second.
+- ``--memory-limit``: the address space is capped (RLIMIT_AS), so an allocation beyond it
+  raises MemoryError; the search catches it, frees its tables, and the run ends with
+  status ``out-of-memory``, exit 22.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import signal
+import sys
+
+from probplan.commands.report import StageTimes, emit
+from probplan.outcome import Limits, SearchResult, Status
+from probplan.search import (
+    DEFAULT_SEARCH,
+    DEFAULT_WEIGHT,
+    HEURISTICS,
+    SEARCHES,
+    default_heuristic,
+)
+from probplan.search.monitor import OutOfTime
+
+_ALARM_GRACE = 0.25  # seconds past the deadline before the timer interrupts a stage
+
+
+def _positive(kind: type):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        return value
+
+    return parse
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    from probplan.belief.command import add_arguments
+
+    parser.add_argument("domain", help="the domain file (.pddl)")
+    parser.add_argument("problem", help="the problem: .pddl (discrete) or .json (probabilistic)")
+    parser.add_argument(
+        "--search",
+        choices=SEARCHES,
+        help=f"the search algorithm (default {DEFAULT_SEARCH}; see docs/search.md)",
+    )
+    parser.add_argument(
+        "--heuristic",
+        choices=HEURISTICS,
+        help="the heuristic (default: hff for gbfs and wastar, lmcut for astar; bfs and ucs take none)",
+    )
+    parser.add_argument(
+        "--weight",
+        type=_positive(float),
+        help=f"wastar: f = g + WEIGHT * h (default {DEFAULT_WEIGHT:g})",
+    )
+    parser.add_argument(
+        "--preferred",
+        action=argparse.BooleanOptionalAction,
+        help="use hff's preferred operators (default: on for gbfs with hff)",
+    )
+    parser.add_argument("--time-limit", type=_positive(float), metavar="SECONDS")
+    parser.add_argument("--memory-limit", type=_positive(int), metavar="MB")
+    parser.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("--quiet", action="store_true", help="no progress or statistics on stderr")
+    add_arguments(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.memory_limit is not None:
+        _limit_memory(args.memory_limit)
+    limits = Limits()
+    if args.time_limit is not None:
+        limits = Limits.from_seconds(args.time_limit)
+        _start_alarm(args.time_limit + _ALARM_GRACE)
+    times = StageTimes()
+    task = None
+    try:
+        if args.problem.lower().endswith(".json"):
+            from probplan.belief.command import run_solve
+
+            return run_solve(args)
+        task, result = _solve_pddl(args, limits, times)
+    except OutOfTime:
+        result = SearchResult(Status.TIMEOUT)
+    finally:
+        _stop_alarm()
+    return emit(task, result, times, as_json=args.json, plan_file=args.plan_file, quiet=args.quiet)
+
+
+def _solve_pddl(args: argparse.Namespace, limits: Limits, times: StageTimes):
+    from probplan import api
+    from probplan.search import plan
+
+    progress = None if args.quiet else _to_stderr
+    task = api.load_task(args.domain, args.problem, times=times)
+    search = args.search or DEFAULT_SEARCH
+    heuristic = args.heuristic or default_heuristic(search)
+    if progress:
+        progress(
+            f"{task.num_atoms} atoms, {len(task.actions)} actions, {len(task.axioms)} axioms; "
+            f"search {search}" + (f" with {heuristic}" if heuristic else "")
+        )
+    with times.stage("search"):
+        result = plan(
+            task,
+            search,
+            args.heuristic,
+            limits,
+            weight=args.weight or DEFAULT_WEIGHT,
+            preferred=args.preferred,
+            progress=progress,
+        )
+    return task, result
+
+
+def _to_stderr(line: str) -> None:
+    print(f"; {line}", file=sys.stderr, flush=True)
+
+
+def _start_alarm(seconds: float) -> None:
+    def interrupt(signum, frame):
+        raise OutOfTime
+
+    signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, max(seconds, 0.001))
+
+
+def _stop_alarm() -> None:
+    signal.setitimer(signal.ITIMER_REAL, 0)
+
+
+def _limit_memory(megabytes: int) -> None:
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = megabytes << 20
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))

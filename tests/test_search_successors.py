@@ -1,0 +1,60 @@
+"""The bitset successor generator against the reference semantics of Task."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from task_strategies import tasks, to_bits, transitions
+
+from probplan.search.axioms import AxiomEvaluator
+from probplan.search.successors import (
+    SuccessorGenerator,
+    _compiled_walk,
+    _data_walk,
+    build_tree,
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(tasks())
+def test_applicable_actions_and_successors_match_the_reference(task):
+    model = SuccessorGenerator(task)
+    assert model.initial == to_bits(task.initial_state())
+    for state in transitions(task):
+        bits = to_bits(state)
+        expected = [i for i, a in enumerate(task.actions) if task.applicable(state, a)]
+        found = model.applicable(bits)
+        assert sorted(found) == expected and len(found) == len(set(found))
+        for i in found:
+            assert model.apply(bits, i) == to_bits(task.successor(state, task.actions[i]))
+        assert model.is_goal(bits) == task.is_goal(state)
+
+
+@settings(max_examples=200, deadline=None)
+@given(tasks(), st.data())
+def test_derived_atoms_match_the_reference_on_any_basic_state(task, data):
+    basic = data.draw(st.frozensets(st.integers(0, task.num_basic - 1)))
+    evaluator = AxiomEvaluator(task) if task.axioms else None
+    expected = to_bits(task.derive(basic))
+    assert (evaluator.derive(to_bits(basic)) if evaluator else to_bits(basic)) == expected
+
+
+literal_lists = st.lists(
+    st.lists(st.tuples(st.integers(0, 9), st.booleans()), max_size=5).map(
+        lambda lits: list(dict(lits).items())  # one polarity per atom
+    ),
+    max_size=30,
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(literal_lists, st.integers(0, 2**10 - 1))
+def test_compiled_and_data_walks_of_the_tree_agree(preconditions, state):
+    tree = build_tree(preconditions)
+    expected = [
+        op
+        for op, lits in enumerate(preconditions)
+        if all(bool(state >> atom & 1) is value for atom, value in lits)
+    ]
+    assert sorted(_compiled_walk(tree)(state)) == expected
+    assert sorted(_data_walk(tree)(state)) == expected

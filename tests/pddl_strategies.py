@@ -147,10 +147,14 @@ class _Vocabulary:
     def candidates(
         self, wanted: tuple[str, ...], scope: tuple[TypedName, ...], objects: tuple[TypedName, ...]
     ) -> list[Variable | Constant]:
-        """Terms that may fill a parameter: fitting variables, then fitting constants."""
-        terms: list[Variable | Constant] = [
-            Variable(v.name) for v in scope if self.fits(v.types, wanted)
-        ]
+        """Terms that may fill a parameter: fitting variables, then fitting constants.
+
+        The innermost variable (a quantifier's, when there is one) is listed three times,
+        so that quantified conditions and effects mostly use what they quantify.
+        """
+        terms: list[Variable | Constant] = [Variable(v.name) for v in scope if self.fits(v.types, wanted)]
+        if scope and self.fits(scope[-1].types, wanted):
+            terms += [Variable(scope[-1].name)] * 2
         terms += [Constant(o.name) for o in objects if self.fits(o.types, wanted)]
         return terms
 
@@ -182,9 +186,7 @@ def _type_choices(types: tuple[TypeDef, ...]) -> list[tuple[str, ...]]:
 
 
 @st.composite
-def _typed(
-    draw: st.DrawFn, names: list[str], type_choices: list[tuple[str, ...]]
-) -> tuple[TypedName, ...]:
+def _typed(draw: st.DrawFn, names: list[str], type_choices: list[tuple[str, ...]]) -> tuple[TypedName, ...]:
     return tuple(TypedName(name, draw(st.sampled_from(type_choices))) for name in names)
 
 
@@ -321,9 +323,7 @@ def _effect(
         if atom is not None:
             effects.append(DeleteEffect(atom) if draw(st.booleans()) else AddEffect(atom))
     if features.conditional and draw(st.booleans()):
-        condition = draw(
-            _condition(vocabulary, scope, vocabulary.constants, 1, everything, type_choices)
-        )
+        condition = draw(_condition(vocabulary, scope, vocabulary.constants, 1, everything, type_choices))
         atom = draw(_atom(vocabulary, scope, vocabulary.constants, basic))
         if atom is not None:
             effects.append(WhenEffect(condition, AddEffect(atom)))
@@ -332,9 +332,7 @@ def _effect(
         inner = scope + (variable,)
         atom = draw(_atom(vocabulary, inner, vocabulary.constants, basic))
         if atom is not None:
-            guard = draw(
-                _condition(vocabulary, inner, vocabulary.constants, 0, everything, type_choices)
-            )
+            guard = draw(_condition(vocabulary, inner, vocabulary.constants, 0, everything, type_choices))
             effects.append(ForallEffect((variable,), WhenEffect(guard, DeleteEffect(atom))))
     if features.costs:
         function_costs = []
@@ -382,9 +380,7 @@ def domains(draw: st.DrawFn, features: Features | None = None, **switches: bool)
     for index in range(draw(st.integers(1, MAX_ACTIONS))):
         arity = draw(st.integers(0, 2))
         params = draw(_typed([f"?x{i}" for i in range(arity)], type_choices))
-        precondition = draw(
-            _condition(vocabulary, params, constants, 2, vocabulary.predicates, type_choices)
-        )
+        precondition = draw(_condition(vocabulary, params, constants, 2, vocabulary.predicates, type_choices))
         effect = draw(_effect(vocabulary, params, functions[1:], type_choices))
         actions.append(ActionDef(f"a{index}", params, precondition, effect))
 
@@ -409,9 +405,7 @@ def _with_requirements(domain: Domain) -> Domain:
 
 
 @st.composite
-def problems(
-    draw: st.DrawFn, domain: Domain, features: Features | None = None, **switches: bool
-) -> Problem:
+def problems(draw: st.DrawFn, domain: Domain, features: Features | None = None, **switches: bool) -> Problem:
     """A random problem for ``domain``, with the same feature switches for its goal."""
     features = features or Features.of(**switches)
     type_choices = [(t.name,) for t in domain.types] or [(OBJECT_TYPE,)]
@@ -440,9 +434,7 @@ def problems(
         numeric.append(NumericFact(FunctionTerm(TOTAL_COST), 0))
         for function in domain.functions[1:]:
             for args in _groundings(vocabulary, function.params, named):
-                numeric.append(
-                    NumericFact(FunctionTerm(function.name, args), draw(st.integers(0, 5)))
-                )
+                numeric.append(NumericFact(FunctionTerm(function.name, args), draw(st.integers(0, 5))))
         metric = Metric()
     problem = Problem(
         name="random-problem",

@@ -29,6 +29,17 @@ def test_random_trees_print_and_parse_back_equal(task) -> None:
     domain_text, problem_text = format_domain(domain), format_problem(problem)
     assert parse_domain(domain_text) == domain
     assert parse_problem(problem_text) == problem
+    _assert_fits(domain_text)
+    _assert_fits(problem_text)
+
+
+def _assert_fits(text: str) -> None:
+    """Lines step by two, and overflow the width only as one unbreakable word."""
+    for line in text.splitlines()[1:]:
+        indent = len(line) - len(line.lstrip(" "))
+        # continued parameter and requirement lists align after their '('
+        assert indent % 2 == 0 or line.lstrip()[0] in "?:", line
+        assert len(line) <= WIDTH or " " not in line.strip(), line
 
 
 @settings(max_examples=30, deadline=None)
@@ -53,13 +64,7 @@ def test_benchmark_files_round_trip_and_printing_is_stable(path: Path) -> None:
 
 @pytest.mark.parametrize("path", [p for p in FILES if "domain" in p.name], ids=lambda p: p.parent.name)
 def test_domains_are_indented_and_fit_the_width(path: Path) -> None:
-    text = format_domain(parse_domain(path.read_text(encoding="latin-1")))
-    for line in text.splitlines()[1:]:
-        indent = len(line) - len(line.lstrip(" "))
-        # lists and keywords step by two; continued parameter lists align after their '('
-        assert indent % 2 == 0 or line.lstrip()[0] == "?", line
-        # a line may only overflow when it is one unbreakable word after its indentation
-        assert len(line) <= WIDTH or " " not in line.strip(), line
+    _assert_fits(format_domain(parse_domain(path.read_text(encoding="latin-1"))))
 
 
 def test_the_layout_of_a_small_domain() -> None:

@@ -46,7 +46,7 @@ Sexp = str | list  # nested lists of str
 def format_domain(domain: Domain) -> str:
     sections: list[str] = []
     if domain.requirements:
-        sections.append(_line(["(:requirements", *domain.requirements], ")"))
+        sections.append(_requirements(domain.requirements))
     if domain.types:
         typed = [TypedName(t.name, t.parents) for t in domain.types]
         sections.append(_list_section(":types", _typed_words(typed)))
@@ -66,7 +66,7 @@ def format_domain(domain: Domain) -> str:
 def format_problem(problem: Problem) -> str:
     sections = [f"{INDENT}(:domain {problem.domain_name})"]
     if problem.requirements:
-        sections.append(_line(["(:requirements", *problem.requirements], ")"))
+        sections.append(_requirements(problem.requirements))
     if problem.objects:
         sections.append(_list_section(":objects", _typed_words(problem.objects)))
     facts = [_flat(_atom(atom)) for atom in problem.init]
@@ -94,8 +94,8 @@ def _define(header: str, sections: list[str]) -> str:
     return f"(define {header}\n" + "\n".join(sections) + "\n)\n"
 
 
-def _line(words: list[str], close: str) -> str:
-    return INDENT + " ".join(words) + close
+def _requirements(flags: tuple[str, ...]) -> str:
+    return INDENT + _wrapped("(:requirements ", list(flags), len(INDENT)) + ")"
 
 
 def _list_section(keyword: str, words: list[str]) -> str:

@@ -24,6 +24,7 @@ import argparse
 import json
 import math
 import random
+import resource
 import statistics
 import subprocess
 import sys
@@ -239,16 +240,24 @@ def exact_curve(repeat: int) -> None:
 # --- the table ---------------------------------------------------------------------------
 
 
-def cli_seconds(domain: Path, problem: Path, repeat: int) -> tuple[float, int]:
-    times, code = [], 0
+def cli_seconds(domain: Path, problem: Path, repeat: int) -> tuple[float, float, int]:
+    """Median wall and CPU (user + system) seconds of ``probplan solve``, and its exit code.
+
+    The CPU time is the figure to trust on a shared machine: other processes stretch the
+    wall time, much less the CPU time.
+    """
+    walls, cpus, code = [], [], 0
     for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         done = subprocess.run(
             [str(PROBPLAN), "solve", str(domain), str(problem), "--quiet"], capture_output=True
         )
-        times.append(time.perf_counter() - start)
+        walls.append(time.perf_counter() - start)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
         code = done.returncode
-    return statistics.median(times), code
+    return statistics.median(walls), statistics.median(cpus), code
 
 
 def table(sizes: list[int], repeat: int, seed: int) -> None:
@@ -257,12 +266,12 @@ def table(sizes: list[int], repeat: int, seed: int) -> None:
     options = BeliefSearchOptions()
     print(f"noisy blocksworld, seed {seed}; belief search {options.algorithm}, distance {options.distance}")
     print(
-        "cli s: whole `probplan solve` process; exp/s: search expansions per second, vectorised and\n"
-        "with LoopModel; app us: one applicability of every action, vectorised and looped"
+        "cli s / cpu s: whole `probplan solve` process, wall and CPU; exp/s: search expansions\n"
+        "per second, vectorised and with LoopModel; app us: one applicability of every action"
     )
     header = (
-        f"{'blocks':>6}{'atoms':>7}{'actions':>8}{'cli s':>8}{'exit':>5}{'search s':>9}{'expanded':>9}"
-        f"{'exp/s':>9}{'loop exp/s':>11}{'ratio':>7}{'app us':>8}{'loop us':>9}{'ratio':>7}"
+        f"{'blocks':>6}{'atoms':>7}{'actions':>8}{'cli s':>8}{'cpu s':>7}{'exit':>5}{'search s':>9}"
+        f"{'expanded':>9}{'exp/s':>9}{'loop exp/s':>11}{'ratio':>7}{'app us':>8}{'loop us':>9}{'ratio':>7}"
         f"{'plan':>6}{'goal test':>10}"
     )
     print(header)
@@ -271,7 +280,7 @@ def table(sizes: list[int], repeat: int, seed: int) -> None:
             text = json.dumps(noisy_stacking_problem(n, seed))
             path = Path(tmp) / f"stack-{n}.json"
             path.write_text(text)
-            wall, code = cli_seconds(domain_path, path, repeat)
+            wall, cpu, code = cli_seconds(domain_path, path, repeat)
             belief = ground_json_problem(domain, parse_json_problem(text, str(path), domain))
             model = compile_model(belief.task)
             runs = []
@@ -296,7 +305,7 @@ def table(sizes: list[int], repeat: int, seed: int) -> None:
             app_us = _microseconds(model.applicability, belief.initial, 200)
             loop_us = _microseconds(LoopModel(model).applicability, belief.initial, 20)
             print(
-                f"{n:>6}{belief.task.num_atoms:>7}{len(belief.task.actions):>8}{wall:>8.2f}{code:>5}"
+                f"{n:>6}{belief.task.num_atoms:>7}{len(belief.task.actions):>8}{wall:>8.2f}{cpu:>7.2f}{code:>5}"
                 f"{seconds:>9.3f}{result.expanded:>9}{rate:>9.0f}{loop_rate:>11.0f}{rate / loop_rate:>7.1f}"
                 f"{app_us:>8.0f}{loop_us:>9.0f}{loop_us / app_us:>7.1f}"
                 f"{len(result.plan or ()):>6}{str(result.statistics['goal_reached']):>10}"

@@ -3,6 +3,7 @@
     python benchmarks/belief.py [--sizes 8 16 32 64] [--repeat 3] [--seed 1]
     python benchmarks/belief.py --exact            # exact 2^n marginalisation, small tasks
     python benchmarks/belief.py --order            # wrong-order stacks per search algorithm
+    python benchmarks/belief.py --exactness 2000   # formulas vs 2^n enumeration, fresh inputs
     python benchmarks/belief.py --write-domains    # regenerate the domains' noisy .json files
 
 Noisy beliefs imitate a Symbol Grounding Network: every ground atom gets a probability, true
@@ -235,6 +236,41 @@ def exact_curve(repeat: int) -> None:
         n = k * k + 3 * k + 1
         exponent = math.log10(per_state) + n * math.log10(2)
         print(f"{k} blocks: n = {n}: exact would take 2^{n} x {per_state:.2e} s = 10^{exponent:.0f} s")
+
+
+def exactness(examples: int, max_atoms: int) -> None:
+    """The attempt formulas against 2^n enumeration on fresh random tasks and beliefs.
+
+    The same oracle and strategies as tests/test_belief_model.py, but new random inputs
+    every run (no example database, no fixed seed) and as many as asked for.
+    """
+    sys.path.insert(0, str(ROOT / "tests"))
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+    from test_belief_oracle import applicability, attempt_marginals, beliefs, tasks
+
+    worst, attempts = 0.0, 0
+
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(tasks(max_atoms=max_atoms, max_actions=4), st.data())
+    def check(task, data):
+        nonlocal worst, attempts
+        p = data.draw(beliefs(task.num_basic))
+        model = compile_model(task)
+        app = model.applicability(p)
+        successors = model.attempt_many(p, np.arange(len(task.actions)), app)
+        for i, action in enumerate(task.actions):
+            exact = attempt_marginals(task, p, action)
+            worst = max(
+                worst, abs(app[i] - applicability(task, p, action)), np.abs(successors[i] - exact).max()
+            )
+            attempts += 1
+
+    check()
+    print(
+        f"{attempts} attempts on random tasks of up to {max_atoms} atoms: "
+        f"max |formula - enumeration| = {worst:.3g}"
+    )
 
 
 # --- the table ---------------------------------------------------------------------------
@@ -481,6 +517,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--exact", action="store_true", help="the 2^n marginalisation curve")
     parser.add_argument("--order", action="store_true", help="wrong-order stacks per search")
+    parser.add_argument("--exactness", type=int, metavar="N", help="N fresh random attempts vs enumeration")
+    parser.add_argument("--max-atoms", type=int, default=10, help="with --exactness (enumeration is 2^n)")
     parser.add_argument("--write-domains", action="store_true", help="regenerate domains/*.json")
     args = parser.parse_args()
     if args.write_domains:
@@ -489,6 +527,8 @@ def main() -> None:
         exact_curve(args.repeat)
     elif args.order:
         stacking_order(10)
+    elif args.exactness:
+        exactness(args.exactness, args.max_atoms)
     else:
         table(args.sizes, args.repeat, args.seed)
 

@@ -115,7 +115,12 @@ def ground(
     actions, axioms, goal = _drop_constants(actions, axioms, goal, certain_init, instantiator.derived)
     if prune_irrelevant:
         actions, axioms = _relevant(actions, axioms, goal)
-    task = _number(normal, atoms, actions, axioms, goal, certain_init, instantiator.layer)
+    uncertain_ids = [
+        atoms.ids[p][a] for p, a in uncertain_keys if a in atoms.ids.get(p, ())
+    ]  # they stay atoms of the task even if nothing reads or changes them: a belief has them
+    task = _number(
+        normal, atoms, actions, axioms, goal, certain_init, instantiator.layer, uncertain_ids
+    )
     clock.lap("prune")
     return task
 
@@ -367,9 +372,10 @@ def _number(
     goal: Clause,
     certain_init: list[int],
     layer: dict[int, int],
+    kept: Iterable[int] = (),
 ) -> Task:
     heads = {ax.head for ax in axioms}
-    used: set[int] = set(goal[0]) | set(goal[1])
+    used: set[int] = set(goal[0]) | set(goal[1]) | set(kept)
     for a in actions:
         used.update(a.pre_pos, a.pre_neg, a.add, a.delete)
         for cpos, cneg, cadd, cdel in a.conditional:

@@ -269,3 +269,14 @@ def test_a_literal_written_twice_is_one_precondition():
     problem = "(define (problem x) (:domain d) (:objects o) (:init (on o)) (:goal (done o)))"
     (action,) = _task(domain, problem).actions
     assert action.pre_pos == ()  # (on o) is constant, and it was one atom
+
+
+def test_an_uncertain_atom_nothing_reads_or_changes_stays_in_the_task():
+    domain = """(define (domain d) (:predicates (p) (flying ?x) (done))
+      (:action a :parameters () :precondition (p) :effect (done)))"""
+    problem = parse_problem("""(define (problem x) (:domain d) (:objects tux)
+      (:init (p) (flying tux)) (:goal (done)))""")
+    flying = next(a for a in problem.init if a.predicate == "flying")
+    task = ground(parse_domain(domain), problem, uncertain=[flying])
+    assert "(flying tux)" in task.atoms[: task.num_basic]
+    assert task.atom_index["(flying tux)"] not in task.init

@@ -38,6 +38,9 @@ def breadth_first_search(model: SuccessorGenerator, monitor: Monitor) -> SearchR
     depth = 0
     while layer:
         if depth:
+            stop = monitor.check(expanded, generated)
+            if stop is not None:
+                return monitor.result(stop)
             monitor.report(f"{len(layer)} states at depth {depth}")
         next_layer: list[int] = []
         push = next_layer.append

@@ -1,11 +1,12 @@
 """The landmark-cut heuristic (Helmert and Domshlak, ICAPS 2009): admissible, for A*.
 
-Each round computes hmax under the current operator costs, links every operator to its
-hmax-critical precondition (the one whose settling fired it), and cuts the resulting
-justification graph between the state and the goal: the operators leaving the part reachable
-from the state without entering the goal zone (facts from which zero-cost operators lead to
-the goal) form a disjunctive action landmark.  Its cheapest member's cost is added to h and
-taken off every member, until the goal costs nothing.
+Each round has hmax under the current operator costs, links every operator to its
+hmax-critical precondition (its most expensive one), and cuts the resulting justification
+graph between the state and the goal: the operators leaving the part reachable from the
+state without entering the goal zone (facts from which zero-cost operators lead to the
+goal) form a disjunctive action landmark.  Its cheapest member's cost is added to h and
+taken off every member, until the goal costs nothing.  As in Fast Downward, hmax is
+computed once per state and then updated after each cut from the cheapened operators only.
 
 Conditional effects and axioms: the relaxed task (relaxed_task.py) splits an action into
 one operator per effect, and the cost a cut takes away is taken from the *action*, shared
@@ -49,7 +50,11 @@ class LMCut:
         self.pre = [pre or (start,) for pre in relaxed.pre] + [relaxed.goal or (start,)]
         self.add = [*relaxed.add, (goal,)]
         self.action = [*relaxed.action, -1]
-        self.action_costs = [action.cost for action in task.actions]
+        self._op_costs = [task.actions[a].cost if a >= 0 else 0 for a in self.action]
+        self.operators_of: list[list[int]] = [[] for _ in task.actions]
+        for op, a in enumerate(self.action):
+            if a >= 0:
+                self.operators_of[a].append(op)
         num_facts = goal + 1
         self.preconditions_of: list[list[int]] = [[] for _ in range(num_facts)]
         self.achievers: list[list[int]] = [[] for _ in range(num_facts)]
@@ -66,27 +71,26 @@ class LMCut:
     def __call__(self, state: int) -> int | None:
         facts = self.positions(self.mask_of(state))
         facts.append(self.start)
-        remaining = self.action_costs[:]
-        action = self.action
+        op_cost = self._op_costs[:]
+        hmax, critical = self._hmax(facts, op_cost)
+        first_hmax = hmax[self.goal]
+        if first_hmax == INFINITY:
+            return None
+        action, operators_of = self.action, self.operators_of
         total = 0
-        first_hmax = None
-        while True:
-            op_cost = [remaining[a] if a >= 0 else 0 for a in action]
-            hmax, critical = self._hmax(facts, op_cost)
-            goal_cost = hmax[self.goal]
-            if first_hmax is None:
-                if goal_cost == INFINITY:
-                    return None
-                first_hmax = goal_cost
-            if goal_cost == 0:
-                return max(total, first_hmax)
+        while hmax[self.goal]:
             cut = self._cut(facts, op_cost, critical)
             share = min(op_cost[op] for op in cut)
             total += share
+            lowered = []
             for a in {action[op] for op in cut}:
-                remaining[a] -= share
+                for op in operators_of[a]:
+                    op_cost[op] -= share
+                    lowered.append(op)
+            self._lower(hmax, critical, op_cost, lowered)
             if self.monitor is not None:
                 self.monitor.check_deadline()
+        return max(total, first_hmax)
 
     def _hmax(self, facts: list[int], op_cost: list[int]) -> tuple[list, list[int]]:
         """hmax of every fact, and per operator the precondition that fired it (-1: never)."""
@@ -112,6 +116,39 @@ class LMCut:
                             heappush(heap, (reached, effect))
         return cost, critical
 
+    def _lower(self, cost: list, critical: list[int], op_cost: list[int], lowered: list[int]) -> None:
+        """Update hmax and the critical preconditions after the ``lowered`` operators got
+        cheaper: costs only fall, so a Dijkstra from their effects restores exact values,
+        and only operators whose critical precondition fell need a new one."""
+        add, pre, preconditions_of = self.add, self.pre, self.preconditions_of
+        heap: list[tuple[int, int]] = []
+        for op in lowered:
+            supporter = critical[op]
+            if supporter < 0:
+                continue  # unreachable from this state
+            reached = op_cost[op] + cost[supporter]
+            for effect in add[op]:
+                if reached < cost[effect]:
+                    cost[effect] = reached
+                    heappush(heap, (reached, effect))
+        while heap:
+            c, fact = heappop(heap)
+            if c > cost[fact]:
+                continue
+            for op in preconditions_of[fact]:
+                if critical[op] != fact:
+                    continue  # its most expensive precondition is another one, unchanged
+                supporter, highest = fact, c
+                for other in pre[op]:
+                    if cost[other] > highest:
+                        supporter, highest = other, cost[other]
+                critical[op] = supporter
+                reached = op_cost[op] + highest
+                for effect in add[op]:
+                    if reached < cost[effect]:
+                        cost[effect] = reached
+                        heappush(heap, (reached, effect))
+
     def _cut(self, facts: list[int], op_cost: list[int], critical: list[int]) -> list[int]:
         # the goal zone: facts from which zero-cost justification edges lead to the goal
         in_zone = self._false[:]
@@ -130,16 +167,19 @@ class LMCut:
             seen[fact] = True
         queue = list(facts)
         cut = []
+        add, preconditions_of = self.add, self.preconditions_of
         for fact in queue:  # the list grows while it is walked: a FIFO without pops
-            for op in self.preconditions_of[fact]:
+            for op in preconditions_of[fact]:
                 if critical[op] != fact:
                     continue
-                effects = self.add[op]
-                if any(in_zone[effect] for effect in effects):
-                    cut.append(op)
-                    continue
+                effects = add[op]
                 for effect in effects:
-                    if not seen[effect]:
-                        seen[effect] = True
-                        queue.append(effect)
+                    if in_zone[effect]:
+                        cut.append(op)
+                        break
+                else:
+                    for effect in effects:
+                        if not seen[effect]:
+                            seen[effect] = True
+                            queue.append(effect)
         return cut

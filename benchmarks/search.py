@@ -47,6 +47,14 @@ PYPERPLAN = PEERS / "bin" / "pyperplan"
 PYVAL = PEERS / "bin" / "pyval"
 FD_DRIVER = PEERS / "lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py"
 PROBPLAN = shutil.which("probplan") or str(Path(sys.prefix) / "bin" / "probplan")
+# --probplan-src DIR runs the probplan package found in DIR (a snapshot of the tree), so that
+# editing the working tree does not change a long benchmark half-way
+PROBPLAN_SRC: str | None = None
+
+
+def _probplan_command() -> list[str]:
+    return [PROBPLAN] if PROBPLAN_SRC is None else [sys.executable, "-m", "probplan.cli"]
+
 
 # name → (planner, arguments)
 CONFIGS: dict[str, tuple[str, list[str]]] = {
@@ -117,7 +125,7 @@ def run_config(
         shutil.copy(problem, local_problem)
         if planner == "probplan":
             cmd = [
-                PROBPLAN,
+                *_probplan_command(),
                 "solve",
                 str(local_domain),
                 str(local_problem),
@@ -148,6 +156,7 @@ def run_config(
         try:
             out = subprocess.run(
                 cmd,
+                env=_environment(planner),
                 capture_output=True,
                 text=True,
                 cwd=work,
@@ -203,6 +212,13 @@ def run_config(
             float(search_time[-1]) if search_time else None,
             plan,
         )
+
+
+def _environment(planner: str) -> dict[str, str]:
+    env = dict(os.environ)
+    if planner == "probplan" and PROBPLAN_SRC is not None:
+        env["PYTHONPATH"] = PROBPLAN_SRC
+    return env
 
 
 def validate(domain: Path, problem: Path, plan: list[str]) -> tuple[bool | None, bool]:
@@ -429,7 +445,10 @@ def main() -> int:
     parser.add_argument("--ratios", action="store_true")
     parser.add_argument("--throughput", action="store_true")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--probplan-src", help="run the probplan package in this folder")
     args = parser.parse_args()
+    global PROBPLAN_SRC
+    PROBPLAN_SRC = args.probplan_src
     os.environ.setdefault("PYTHONHASHSEED", "0")
     if args.throughput:
         return throughput_mode(args)

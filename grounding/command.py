@@ -56,6 +56,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     train.add_argument("--epochs", type=_positive, default=training.epochs, help="epochs at most")
     train.add_argument(
+        "--min-steps", type=int, default=training.min_steps, help="more epochs until this many updates"
+    )
+    train.add_argument(
         "--patience", type=_positive, default=training.patience, help="epochs without improvement"
     )
     train.add_argument(
@@ -117,6 +120,7 @@ def _train(args: argparse.Namespace) -> int:
         )
         training = TrainingConfig(
             epochs=args.epochs,
+            min_steps=args.min_steps,
             patience=args.patience,
             learning_rate=args.learning_rate,
             batch_size=args.batch_size,

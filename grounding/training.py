@@ -14,6 +14,7 @@ oversubscribed threads make every step an order of magnitude slower).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -33,6 +34,7 @@ CHECKPOINT_EVERY = 50  # epochs between checkpoints, at least
 @dataclass(frozen=True)
 class TrainingConfig:
     epochs: int = 100  # at most; the learning rate decays to 0 over them (cosine)
+    min_steps: int = 1000  # more epochs for small datasets, so that every fit gets this many updates
     patience: int = 25  # epochs without improvement before stopping
     learning_rate: float = 3e-3
     batch_size: int = 16
@@ -42,8 +44,10 @@ class TrainingConfig:
     threads: int = DEFAULT_THREADS
 
     def __post_init__(self) -> None:
-        if self.epochs < 1 or self.patience < 1 or self.batch_size < 1 or self.threads < 1:
-            raise ValueError("epochs, patience, batch_size and threads must be positive")
+        if min(self.epochs, self.patience, self.batch_size, self.threads) < 1 or self.min_steps < 0:
+            raise ValueError(
+                "epochs, patience, batch_size and threads must be positive, min_steps not negative"
+            )
         if not 0.0 <= self.validation < 1.0:
             raise ValueError(f"validation must be a fraction in [0, 1), got {self.validation}")
         if self.learning_rate <= 0 or self.weight_decay < 0:
@@ -53,7 +57,7 @@ class TrainingConfig:
 @dataclass(frozen=True)
 class EpochReport:
     epoch: int  # 1-based
-    epochs: int  # the configured maximum
+    epochs: int  # the maximum: the configured one, or more to make min_steps
     train_loss: float  # mean over the epoch's batches
     validation_loss: float | None  # None without a validation split
     validation_errors: float | None  # the fraction of wrong validation atoms
@@ -119,13 +123,14 @@ def train(
     best: Score | None = None
     best_epoch, best_weights = 0, _copy(network)
     saved_best = last_save = 0
+    epochs = max(config.epochs, math.ceil(config.min_steps / math.ceil(len(x_train) / config.batch_size)))
     with torch_threads(config.threads):
         optimiser = torch.optim.Adam(
             network.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay, fused=True
         )
-        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, config.epochs)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, epochs)
         epoch = 0
-        for epoch in range(1, config.epochs + 1):
+        for epoch in range(1, epochs + 1):
             network.train()
             order = torch.randperm(len(x_train), generator=generator)
             total = 0.0
@@ -142,7 +147,7 @@ def train(
                 best_weights = _copy(network)
             report = EpochReport(
                 epoch=epoch,
-                epochs=config.epochs,
+                epochs=epochs,
                 train_loss=total / len(x_train),
                 validation_loss=None if score is None else score.loss,
                 validation_errors=None if score is None else score.errors,

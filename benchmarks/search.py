@@ -50,6 +50,7 @@ PROBPLAN = shutil.which("probplan") or str(Path(sys.prefix) / "bin" / "probplan"
 # --probplan-src DIR runs the probplan package found in DIR (a snapshot of the tree), so that
 # editing the working tree does not change a long benchmark half-way
 PROBPLAN_SRC: str | None = None
+PYVAL_SECONDS = 900  # pyval is pure Python: minutes on some ADL plans (assembly)
 
 
 def _probplan_command() -> list[str]:
@@ -222,20 +223,23 @@ def _environment(planner: str) -> dict[str, str]:
 
 
 def validate(domain: Path, problem: Path, plan: list[str]) -> tuple[bool | None, bool]:
-    """(pyval's verdict or None when it is not installed, ours)."""
+    """(pyval's verdict, None when it is not installed or needs over PYVAL_SECONDS; ours)."""
     with tempfile.TemporaryDirectory() as tmp:
         plan_file = Path(tmp) / "plan"
         plan_file.write_text("\n".join(plan) + "\n")
         theirs = None
         if PYVAL.exists():
-            out = subprocess.run(
-                [str(PYVAL), "--json", str(domain), str(problem), str(plan_file)],
-                capture_output=True,
-                text=True,
-            )
             try:
-                theirs = json.loads(out.stdout)["status"] == "VALID"
-            except (json.JSONDecodeError, KeyError):
+                out = subprocess.run(
+                    [str(PYVAL), "--json", str(domain), str(problem), str(plan_file)],
+                    capture_output=True,
+                    text=True,
+                    timeout=PYVAL_SECONDS,
+                )
+                theirs = json.loads(out.stdout).get("status") == "VALID"
+            except subprocess.TimeoutExpired:
+                pass
+            except json.JSONDecodeError:
                 theirs = False
         ours = (
             subprocess.run(
@@ -322,6 +326,12 @@ def summarize(results: list[Run], configs: list[str], sets: list[str]) -> None:
         print(row)
     print(f"{'total':<24}" + "".join(f"{totals[c]:>19}" for c in configs))
 
+    unchecked = [r for r in results if r.status == "solved" and r.valid_pyval is None]
+    if unchecked:
+        print(
+            f"\nplans pyval did not check (not installed, or over {PYVAL_SECONDS} s): "
+            + ", ".join(f"{r.config} {r.domain}/{r.problem}" for r in unchecked)
+        )
     invalid = [r for r in results if r.status == "solved" and not solved(r)]
     print(
         f"\ninvalid plans: {len(invalid)}"

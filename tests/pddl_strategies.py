@@ -144,6 +144,10 @@ class _Vocabulary:
         """An object declared with ``types`` may fill a parameter of type ``wanted``."""
         return any(w in self.ancestors[t] for t in types for w in wanted)
 
+    def covers(self, types: tuple[str, ...], params: tuple[TypedName, ...]) -> bool:
+        """Every object of ``types`` fits each of ``params`` (a function's: it has a value)."""
+        return all(any(w in self.ancestors[t] for w in p.types) for t in types for p in params)
+
     def candidates(
         self, wanted: tuple[str, ...], scope: tuple[TypedName, ...], objects: tuple[TypedName, ...]
     ) -> list[Variable | Constant]:
@@ -337,7 +341,9 @@ def _effect(
     if features.costs:
         function_costs = []
         for function in cost_functions:
-            args = draw(_arguments(vocabulary, function.params, scope, vocabulary.constants))
+            # every object a parameter can take must have a cost value in :init
+            covered = tuple(v for v in scope if vocabulary.covers(v.types, function.params))
+            args = draw(_arguments(vocabulary, function.params, covered, vocabulary.constants))
             if args is not None:
                 function_costs.append(FunctionTerm(function.name, args))
         amount = draw(st.sampled_from([*range(4), *function_costs]))

@@ -105,6 +105,8 @@ def ground(
     if invariants:
         mutex = MutexCheck(invariants, atoms.keys)
         actions = [a for a in actions if len(a.pre_pos) < 2 or not mutex.conflict(a.pre_pos)]
+        if mutex.conflict(goal[0]):  # e.g. (on e a) and (clear a): proved unreachable at once
+            goal = ((atoms.new(UNREACHABLE_GOAL),), ())
     stats.invariants = len(invariants)
     stats.actions_before_relevance = len(actions)
     clock.lap("invariants")

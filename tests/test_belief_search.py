@@ -59,9 +59,10 @@ def test_figure_3b_cp_plans_for_an_invalid_goal_that_sp_cannot_reach(capsys):
     assert code == 0 and "(stack e a)" in cp["plan"]
     assert not cp["belief"]["goal_test"]  # (clear a) cannot be likely with e on a
     assert cp["belief"]["final_distance"] < cp["belief"]["initial_distance"] / 2
-    # the thresholded goal holds (on e a) and (clear a): SP searches until the limit
-    code, sp = solve(capsys, BLOCKS, FIGURE_3B, "--discretize", "0.5", "--time-limit", "1")
-    assert code == 23 and sp["status"] == "timeout" and sp["plan"] is None
+    # the thresholded goal holds (on e a) and (clear a), which the grounder's mutex
+    # invariants prove unreachable: SP fails at once
+    code, sp = solve(capsys, BLOCKS, FIGURE_3B, "--discretize", "0.5", "--time-limit", "10")
+    assert code == 11 and sp["status"] == "unsolvable" and sp["plan"] is None
 
 
 def test_sorting_goal_with_an_item_in_two_containers(capsys):

@@ -280,3 +280,10 @@ def test_an_uncertain_atom_nothing_reads_or_changes_stays_in_the_task():
     task = ground(parse_domain(domain), problem, uncertain=[flying])
     assert "(flying tux)" in task.atoms[: task.num_basic]
     assert task.atom_index["(flying tux)"] not in task.init
+
+
+def test_a_goal_that_breaks_an_invariant_is_unreachable_at_once():
+    task = _task(BLOCKS, """(define (problem p) (:domain blocksworld) (:objects a e - block)
+        (:init (ontable a) (ontable e) (clear a) (clear e) (handempty))
+        (:goal (and (on e a) (clear a))))""")
+    assert task.actions == () and not task.is_goal(task.initial_state())

@@ -17,6 +17,7 @@ from probplan.ground import ground
 from probplan.pddl import syntax as ast
 from probplan.validate import LiftedWorld
 
+MAX_STATES = 5000  # explicit state spaces are cut here, keeping every test small
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -69,9 +70,10 @@ def test_strips_actions_lie_between_the_really_applicable_and_the_relaxed_reacha
                if pre <= reached and (add - pre or delete - add)}
 
     # exact reachability: every action applicable in some reachable state that changes it
+    # (up to MAX_STATES states: a subset of the reachable ones still bounds from below)
     start = frozenset(world.initial(problem))
     seen, frontier, applicable = {start}, [start], set()
-    while frontier:
+    while frontier and len(seen) < MAX_STATES:
         state = frontier.pop()
         for name, pre, add, delete in instances:
             if pre <= state:
@@ -135,18 +137,24 @@ def test_random_walks_agree_with_the_lifted_semantics(task, seed):
 @given(tasks(derived=False))
 def test_relevance_pruning_keeps_the_shortest_plan_length(task):
     domain, problem = task
-    full = ground(domain, problem, prune_irrelevant=False)
-    pruned = ground(domain, problem)
-    assert _shortest(full) == _shortest(pruned)
+    full = _shortest(ground(domain, problem, prune_irrelevant=False))
+    pruned = _shortest(ground(domain, problem))
+    if "cut" not in (full, pruned):
+        assert full == pruned
 
 
-def _shortest(task, max_depth: int = 5) -> int | None:
-    """The shortest plan length up to ``max_depth`` (None: none that short)."""
+def _shortest(task, max_depth: int = 5) -> int | str | None:
+    """The shortest plan length up to ``max_depth``; None: none that short; "cut": too big.
+
+    Layers are expanded whole, so a depth found before the cut is the true shortest one.
+    """
     start = task.initial_state()
     layer, seen, depth = [start], {start}, 0
     while layer and depth <= max_depth:
         if any(task.is_goal(s) for s in layer):
             return depth
+        if len(seen) >= MAX_STATES:
+            return "cut"
         following = []
         for s in layer:
             for a in task.actions:

@@ -11,28 +11,22 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from functools import cache
 from itertools import product
-from pathlib import Path
 
 from probplan.pddl import syntax as s
 from probplan.validate import LiftedWorld
-
-DOMAINS = Path(__file__).resolve().parent.parent / "domains"
 
 
 class ActionError(ValueError):
     """An action string that names no action of the domain or has wrong arguments."""
 
 
-def domain_path(name: str) -> Path:
-    return DOMAINS / name / "domain.pddl"
-
-
 @cache
 def load_domain(name: str) -> s.Domain:
     """The project's PDDL domain ``domains/<name>/domain.pddl``, parsed once per process."""
+    from probplan.domains import domain_file
     from probplan.pddl.parser import load_domain as parse_file
 
-    return parse_file(domain_path(name))
+    return parse_file(domain_file(name))
 
 
 def atom_text(predicate: str, args: Iterable[str]) -> str:

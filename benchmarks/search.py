@@ -50,7 +50,7 @@ PROBPLAN = shutil.which("probplan") or str(Path(sys.prefix) / "bin" / "probplan"
 # --probplan-src DIR runs the probplan package found in DIR (a snapshot of the tree), so that
 # editing the working tree does not change a long benchmark half-way
 PROBPLAN_SRC: str | None = None
-PYVAL_SECONDS = 900  # pyval is pure Python: minutes on some ADL plans (assembly)
+PYVAL_SECONDS = 300  # pyval is pure Python: minutes on some ADL plans (assembly)
 
 
 def _probplan_command() -> list[str]:
@@ -100,6 +100,7 @@ class Run:
     cost: int | None = None
     valid_pyval: bool | None = None
     valid_ours: bool | None = None
+    plan: list[str] | None = None
 
 
 def _limit_memory(megabytes: int):
@@ -291,6 +292,7 @@ def coverage_mode(args: argparse.Namespace) -> int:
                 )
                 if plan is not None:
                     run.length = len(plan)
+                    run.plan = plan
                     run.valid_pyval, run.valid_ours = validate(domain, problem, plan)
                 results.append(run)
                 with args.results.open("a") as out:

@@ -1,0 +1,146 @@
+"""The methods compared, each a *controller* the closed loop asks what to do next.
+
+All learned methods of one (training size, seed) share one trained SGN.  A controller is
+made per episode from the test task's demonstration:
+
+- ``cp``: the Continuous Planner on the SGN's belief, towards the SGN's reading of the
+  demonstration's final state (the paper's S_G = SGN(d_T));
+- ``cp-whole``: the same, the goal read from the whole demonstration (grounding/goal.py);
+- ``sp``: the SGN's readings thresholded at 0.5, the classical planner;
+- ``sp-heuristics``: as ``sp``, both readings first rectified by the manual rules
+  (rectify.py);
+- ``policy``: the demonstration-conditioned policy network (policy.py), one action per
+  decision;
+- ``oracle``: the classical planner on the ground-truth atoms of the scene and of the
+  demonstration's final state, the upper bound (it needs no training).
+
+Only the oracle reads ``Observation.truth``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+from probplan.experiment.planners import (
+    PlannerSettings,
+    PlanOutcome,
+    VocabularyTask,
+    continuous_plan,
+    symbolic_plan,
+)
+from probplan.experiment.rectify import RECTIFIERS
+
+if TYPE_CHECKING:
+    from grounding.grounder import SymbolGrounder
+    from probplan.experiment.policy import DemonstrationPolicy
+    from sim.dataset import Demonstration
+
+METHODS = ("cp", "cp-whole", "sp", "sp-heuristics", "policy", "oracle")
+LEARNED = tuple(m for m in METHODS if m != "oracle")
+LABELS = {
+    "cp": "CP (ours: continuous planner)",
+    "cp-whole": "CP, goal from the whole demo",
+    "sp": "SP (discretised SGN)",
+    "sp-heuristics": "SP + manual heuristics",
+    "policy": "policy baseline (demo-conditioned network)",
+    "oracle": "oracle (ground-truth symbols)",
+}
+
+
+@dataclass(frozen=True)
+class Observation:
+    state: np.ndarray  # the continuous state
+    truth: np.ndarray  # 0/1 per vocabulary atom, from the geometry: for the oracle only
+    failed: tuple[str, ...]  # the actions the scene rejected since the state last changed
+
+
+class Controller(Protocol):
+    per_step: bool  # decides again after every executed action (a policy), not per plan
+
+    def decide(self, observation: Observation) -> PlanOutcome: ...
+
+
+@dataclass(frozen=True)
+class Learned:
+    """What one (training size, seed) trained: the SGN, and the policy baseline."""
+
+    grounder: SymbolGrounder | None
+    policy: DemonstrationPolicy | None
+
+
+Planner = Callable[[VocabularyTask, np.ndarray, np.ndarray, PlannerSettings], PlanOutcome]
+
+
+@dataclass(frozen=True)
+class PlanningController:
+    """Reads the state into a belief (``read``), then plans towards a fixed goal."""
+
+    vocabulary: VocabularyTask
+    planner: Planner
+    read: Callable[[Observation], np.ndarray]
+    goal: np.ndarray
+    settings: PlannerSettings
+    per_step: bool = False
+
+    def decide(self, observation: Observation) -> PlanOutcome:
+        return self.planner(self.vocabulary, self.read(observation), self.goal, self.settings)
+
+
+@dataclass(frozen=True)
+class PolicyController:
+    policy: DemonstrationPolicy
+    goal_state: np.ndarray
+    per_step: bool = True
+
+    def decide(self, observation: Observation) -> PlanOutcome:
+        from probplan.experiment.policy import STOP
+
+        action = self.policy.next_action(observation.state, self.goal_state, observation.failed)
+        return PlanOutcome((), "stop") if action == STOP else PlanOutcome((action,), "policy")
+
+
+def controller(
+    method: str,
+    learned: Learned,
+    demo: Demonstration,
+    vocabulary: VocabularyTask,
+    settings: PlannerSettings,
+) -> Any:
+    """The controller of ``method`` for one episode of the task ``demo`` demonstrates."""
+    if method == "oracle":
+        return PlanningController(
+            vocabulary, symbolic_plan, lambda o: o.truth, demo.truth[-1].astype(np.float64), settings
+        )
+    if method == "policy":
+        if learned.policy is None:
+            raise ValueError("the policy baseline was not trained for this cell")
+        return PolicyController(learned.policy, demo.states[-1])
+    grounder = learned.grounder
+    if grounder is None:
+        raise ValueError(f"method {method} needs a trained SGN")
+    if grounder.signature.vocabulary != vocabulary.vocabulary:
+        raise ValueError("the SGN was trained on another atom vocabulary than the scene's")
+
+    def goal(how: str) -> np.ndarray:
+        reading = grounder.goal_from_demo(demo, how)
+        return np.array([reading[a] for a in vocabulary.vocabulary])
+
+    def sgn(observation: Observation) -> np.ndarray:
+        return grounder.predict(observation.state)
+
+    if method == "cp":
+        return PlanningController(vocabulary, continuous_plan, sgn, goal("final"), settings)
+    if method == "cp-whole":
+        return PlanningController(vocabulary, continuous_plan, sgn, goal("whole"), settings)
+    if method == "sp":
+        return PlanningController(vocabulary, symbolic_plan, sgn, goal("final"), settings)
+    if method == "sp-heuristics":
+        rectify = RECTIFIERS[vocabulary.task.domain_name](vocabulary.vocabulary)
+        return PlanningController(
+            vocabulary, symbolic_plan, lambda o: rectify(sgn(o)), rectify(goal("final")), settings
+        )
+    raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")

@@ -1,0 +1,151 @@
+"""Summary tables and plots of a sweep, from the episodes in the store.
+
+The success rate of a method at a training size is the mean, over seeds, of each seed's
+success rate on the test set.  Its 95 % interval is Student's t interval over the seeds
+(the seeds differ in the training tasks drawn and in the networks' initial weights, the
+variation a reader of the figure cares about); with a single seed it is the Wilson
+interval of the pooled episodes.  The pooled Wilson interval is reported beside it: it
+measures only the finite test set.  The oracle trains on nothing and is run once; it is
+drawn as a horizontal line.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from probplan.experiment.cell import ORACLE_SIZE
+from probplan.experiment.methods import LABELS, METHODS
+
+# Student's t, two-sided 95 %, by degrees of freedom (no scipy in the core)
+T_975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228}
+Z_975 = 1.959964
+
+
+@dataclass(frozen=True)
+class Row:
+    method: str
+    size: int
+    seeds: int
+    episodes: int
+    mean: float  # over seeds
+    low: float  # 95 % interval over seeds
+    high: float
+    pooled_low: float  # Wilson 95 % interval of the pooled episodes
+    pooled_high: float
+
+
+def wilson(successes: int, trials: int) -> tuple[float, float]:
+    if trials == 0:
+        return 0.0, 1.0
+    p = successes / trials
+    z2 = Z_975**2
+    centre = (p + z2 / (2 * trials)) / (1 + z2 / trials)
+    half = Z_975 * math.sqrt(p * (1 - p) / trials + z2 / (4 * trials**2)) / (1 + z2 / trials)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def summarise(rows: Sequence[dict[str, str]], criterion: str = "reached") -> list[Row]:
+    """One row per (method, size), methods in METHODS order, sizes ascending."""
+    outcomes: dict[tuple[str, int], dict[int, list[int]]] = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        outcomes[row["method"], int(row["size"])][int(row["seed"])].append(int(row[criterion]))
+    table = []
+    for (method, size), by_seed in outcomes.items():
+        rates = [sum(v) / len(v) for v in by_seed.values()]
+        n = len(rates)
+        mean = sum(rates) / n
+        successes = sum(sum(v) for v in by_seed.values())
+        trials = sum(len(v) for v in by_seed.values())
+        pooled = wilson(successes, trials)
+        if n > 1:
+            sd = math.sqrt(sum((r - mean) ** 2 for r in rates) / (n - 1))
+            half = T_975.get(n - 1, Z_975) * sd / math.sqrt(n)
+            low, high = max(0.0, mean - half), min(1.0, mean + half)
+        else:
+            low, high = pooled
+        table.append(Row(method, size, n, trials, mean, low, high, *pooled))
+    order = {m: k for k, m in enumerate(METHODS)}
+    return sorted(table, key=lambda r: (order.get(r.method, len(order)), r.size))
+
+
+def markdown(table: Sequence[Row], title: str) -> str:
+    """Methods as rows, training sizes as columns: 'mean [low, high]' in percent."""
+    sizes = sorted({r.size for r in table if r.size != ORACLE_SIZE})
+    cell = {(r.method, r.size): r for r in table}
+    lines = [f"**{title}**", "", "| method | " + " | ".join(str(s) for s in sizes) + " |"]
+    lines.append("|---|" + "---|" * len(sizes))
+    for method in [m for m in METHODS if any(r.method == m for r in table)]:
+        entries = []
+        for size in sizes:
+            r = cell.get((method, size)) or cell.get((method, ORACLE_SIZE))
+            entries.append("" if r is None else f"{100 * r.mean:.0f} [{100 * r.low:.0f}, {100 * r.high:.0f}]")
+        lines.append(f"| {method} | " + " | ".join(entries) + " |")
+    seeds = sorted({r.seeds for r in table if r.size != ORACLE_SIZE})
+    episodes = sorted({r.episodes // max(r.seeds, 1) for r in table})
+    lines += [
+        "",
+        f"Success rate in % (mean over {'/'.join(map(str, seeds))} seeds, 95 % t interval over seeds); "
+        f"{'/'.join(map(str, episodes))} test episodes per seed; columns: training tasks.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def csv_table(table: Sequence[Row]) -> str:
+    header = "method,size,seeds,episodes,mean,low,high,pooled_low,pooled_high"
+    lines = [header] + [
+        f"{r.method},{r.size},{r.seeds},{r.episodes},{r.mean:.4f},{r.low:.4f},{r.high:.4f},"
+        f"{r.pooled_low:.4f},{r.pooled_high:.4f}"
+        for r in table
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def plot(tables: Sequence[tuple[str, Sequence[Row]]], title: str, path: str | Path) -> Path:
+    """The paper's Figures 4/5: x = training tasks (log scale), y = success, a line per method
+    with its 95 % band; one panel per success criterion."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = len(tables)
+    figure, axes = plt.subplots(1, panels, figsize=(6.4 * panels, 4.6), squeeze=False, sharey=True)
+    colours = dict(zip(METHODS, ("tab:red", "tab:orange", "tab:blue", "tab:green", "tab:purple", "black")))
+    for axis, (criterion, table) in zip(axes[0], tables, strict=True):
+        sizes = sorted({r.size for r in table if r.size != ORACLE_SIZE})
+        for method in METHODS:
+            rows = [r for r in table if r.method == method]
+            if not rows:
+                continue
+            if method == "oracle":
+                (r,) = rows
+                axis.axhline(r.mean, color=colours[method], linestyle="--", label=LABELS[method])
+                axis.axhspan(r.low, r.high, color=colours[method], alpha=0.06)
+                continue
+            x = [r.size for r in rows]
+            axis.plot(x, [r.mean for r in rows], marker="o", color=colours[method], label=LABELS[method])
+            axis.fill_between(
+                x, [r.low for r in rows], [r.high for r in rows], color=colours[method], alpha=0.15
+            )
+        axis.set_xscale("log")
+        if sizes:
+            axis.set_xticks(sizes)
+            axis.set_xticklabels([str(s) for s in sizes])
+            axis.minorticks_off()
+        axis.set_ylim(-0.02, 1.02)
+        axis.set_xlabel("number of training tasks")
+        axis.set_title(criterion)
+        axis.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success rate on unseen tasks")
+    axes[0][-1].legend(loc="lower right", fontsize=8)
+    figure.suptitle(title)
+    figure.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+    return path

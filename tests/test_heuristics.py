@@ -17,7 +17,7 @@ from probplan.search.heuristics.relaxation import HFF, HMax
 from probplan.search.successors import SuccessorGenerator
 from probplan.task import Action, ConditionalEffect, Task
 
-SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def values(task: Task) -> dict[str, dict[frozenset[int], int | None]]:

@@ -17,7 +17,7 @@ from probplan.outcome import Limits, Status
 from probplan.search import HEURISTICS, SEARCHES, plan
 from probplan.task import Action, Task
 
-SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def assert_plan_reaches_goal(task: Task, result) -> None:

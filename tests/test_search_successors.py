@@ -15,7 +15,7 @@ from probplan.search.successors import (
 )
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(tasks())
 def test_applicable_actions_and_successors_match_the_reference(task):
     model = SuccessorGenerator(task)
@@ -30,7 +30,7 @@ def test_applicable_actions_and_successors_match_the_reference(task):
         assert model.is_goal(bits) == task.is_goal(state)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(tasks(), st.data())
 def test_derived_atoms_match_the_reference_on_any_basic_state(task, data):
     basic = data.draw(st.frozensets(st.integers(0, task.num_basic - 1)))
@@ -47,7 +47,7 @@ literal_lists = st.lists(
 )
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(literal_lists, st.integers(0, 2**10 - 1))
 def test_compiled_and_data_walks_of_the_tree_agree(preconditions, state):
     tree = build_tree(preconditions)

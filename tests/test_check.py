@@ -298,3 +298,17 @@ def test_types_declared_twice_with_other_parents_mean_several_parents() -> None:
         " (:action put :parameters () :precondition (on a) :effect ()))"
     )
     check_domain(domain)  # 'a' is an area, and so a surface
+
+
+def test_a_type_used_only_as_a_parent_is_a_warning_not_an_error() -> None:
+    """Fast Downward's translator reads ``(:types a b - c)`` with c undeclared; so do we."""
+    domain = parse_domain(
+        "(define (domain d) (:requirements :typing) (:types block table - objekt)"
+        " (:predicates (on ?x - objekt)) (:constants t0 - table)"
+        " (:action a :parameters (?b - block) :precondition (on t0) :effect (on ?b)))",
+        "d.pddl",
+    )
+    check_domain(domain)
+    (warning,) = requirement_warnings(domain)
+    assert warning.location == SourceLocation("d.pddl", 1, 66)  # the 'objekt' after '-'
+    assert "type 'objekt' is only used as a parent" in str(warning)

@@ -130,19 +130,10 @@ class _TypeHierarchy:
             if typedef.name != OBJECT_TYPE:
                 parents.setdefault(typedef.name, set()).update(typedef.parents)
         for typedef in domain.types:
-            for index, parent in enumerate(typedef.parents):
-                if parent not in parents:
-                    where = (
-                        typedef.parent_locations[index]
-                        if index < len(typedef.parent_locations)
-                        else typedef.location
-                    )
-                    raise InputError(
-                        f"undefined parent type {parent!r} of type {typedef.name!r}"
-                        f"{_suggestion(parent, parents)}: expected a type declared in "
-                        f"(:types ...) or 'object'",
-                        where,
-                    )
+            for parent in typedef.parents:
+                # Used as a parent but never declared: a type of its own below 'object', as
+                # Fast Downward reads it (requirement_warnings says so).
+                parents.setdefault(parent, {OBJECT_TYPE})
         self.parents = parents
         self.ancestors = {name: self._ancestors(name, domain) for name in parents}
 
@@ -650,8 +641,24 @@ class RequirementWarning:
 def requirement_warnings(
     domain: Domain, problem: Problem | None = None
 ) -> tuple[RequirementWarning, ...]:
-    """Unknown flags, and features used without their flag, first use of each."""
+    """Unknown flags, features used without their flag (first use of each), and types used
+    as parents in ``(:types ...)`` without being declared themselves."""
     warnings: list[RequirementWarning] = []
+    declared_types = {t.name for t in domain.types}
+    for typedef in domain.types:
+        for index, parent in enumerate(typedef.parents):
+            if parent not in declared_types and parent != OBJECT_TYPE:
+                declared_types.add(parent)
+                where = (
+                    typedef.parent_locations[index]
+                    if index < len(typedef.parent_locations)
+                    else typedef.location
+                )
+                warnings.append(RequirementWarning(
+                    f"type {parent!r} is only used as a parent; taken as a type below 'object'"
+                    f"{_suggestion(parent, declared_types - {parent})}",
+                    where,
+                ))
     declared: set[str] = set()
     flags = list(_flags(domain.requirements, domain.requirement_locations))
     if problem is not None:

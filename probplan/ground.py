@@ -69,6 +69,24 @@ def ground(
     statistics: GroundingStatistics | None = None,
 ) -> Task:
     """Ground a parsed and checked domain and problem into a compiled task."""
+    # Grounding builds large acyclic structures: the cyclic collector's passes over the
+    # growing heap would cost about a fifth of the time and find nothing.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _ground(domain, problem, uncertain, prune_irrelevant, statistics)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _ground(
+    domain: ast.Domain,
+    problem: ast.Problem,
+    uncertain: Iterable[ast.Atom],
+    prune_irrelevant: bool,
+    statistics: GroundingStatistics | None,
+) -> Task:
     stats = statistics or GroundingStatistics()
     clock = _Clock(stats.seconds)
     normal = nz.normalize(domain, problem)

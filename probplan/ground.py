@@ -25,6 +25,7 @@ atoms of the task even when no action changes them.
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field

@@ -13,7 +13,7 @@ file, line and column for bad input; nothing here prints or exits.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -43,12 +43,16 @@ def load_task(
     times: StageTimes | None = None,
     prune_irrelevant: bool = True,
     statistics: GroundingStatistics | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> Task:
     """Parse and ground in one call, timing the ``parse`` and ``ground`` stages.
 
     A ``.json`` problem is a probabilistic one (docs/belief.md): it is grounded from its
-    possibly-true atoms, with the uncertain ones kept.
+    possibly-true atoms, with the uncertain ones kept.  ``warn`` receives the domain's
+    warnings (requirements used but not declared, unknown flags, implicit types).
     """
+    from probplan.pddl.check import requirement_warnings
+
     times = times or StageTimes()
     if str(problem_path).lower().endswith(".json"):
         from probplan.jsonproblem import ground_json_problem, load_json_problem
@@ -56,12 +60,16 @@ def load_task(
         with times.stage("parse"):
             domain = load_domain(domain_path)
             probabilistic = load_json_problem(problem_path, domain)
+        for warning in requirement_warnings(domain) if warn else ():
+            warn(str(warning))
         with times.stage("ground"):
             return ground_json_problem(
                 domain, probabilistic, prune_irrelevant=prune_irrelevant
             ).task
     with times.stage("parse"):
         domain, problem = load(domain_path, problem_path)
+    for warning in requirement_warnings(domain, problem) if warn else ():
+        warn(str(warning))
     with times.stage("ground"):
         return ground(domain, problem, prune_irrelevant=prune_irrelevant, statistics=statistics)
 

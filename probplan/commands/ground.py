@@ -24,6 +24,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--list", action="store_true", help="also print the ground atoms, actions and axioms"
     )
+    parser.add_argument("--quiet", action="store_true", help="no warnings on stderr")
     parser.add_argument(
         "--keep-irrelevant",
         action="store_true",
@@ -40,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
         times=times,
         prune_irrelevant=not args.keep_irrelevant,
         statistics=statistics,
+        warn=None if args.quiet else lambda message: print(message, file=sys.stderr),
     )
     counts = {
         "atoms": task.num_atoms,

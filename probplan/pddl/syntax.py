@@ -54,7 +54,7 @@ class Constant:
         return self.name
 
 
-Term = Union[Variable, Constant]
+Term = Union[Variable, Constant]  # noqa: UP007 (a runtime alias)
 
 
 @dataclass(frozen=True)
@@ -119,7 +119,7 @@ class Forall:
     location: SourceLocation | None = _location()
 
 
-Condition = Union[Atom, Not, And, Or, Imply, Exists, Forall]
+Condition = Union[Atom, Not, And, Or, Imply, Exists, Forall]  # noqa: UP007 (a runtime alias)
 
 TRUE = And(())
 """The empty conjunction: what ``()`` or a missing precondition means."""
@@ -177,7 +177,7 @@ class WhenEffect:
     location: SourceLocation | None = _location()
 
 
-Effect = Union[AddEffect, DeleteEffect, IncreaseCost, AndEffect, ForallEffect, WhenEffect]
+Effect = Union[AddEffect, DeleteEffect, IncreaseCost, AndEffect, ForallEffect, WhenEffect]  # noqa: UP007 (a runtime alias)
 
 
 # --- definitions -----------------------------------------------------------------------

@@ -110,7 +110,9 @@ def evaluate(grounder: SymbolGrounder, test: Dataset, check: MutexCheck) -> dict
 
 
 def run(domain: str, args: argparse.Namespace) -> None:
-    train_count = max(args.sizes or SIZES[domain])
+    train_count = max(SIZES[domain])  # the pool every subset is drawn from, whatever --sizes says
+    if max(args.sizes or SIZES[domain]) > train_count:
+        raise SystemExit(f"--sizes: {domain} has {train_count} training tasks")
     cache = Path(args.cache)
     pool = cached(
         cache / f"{domain}-train-{train_count}-p{args.preplaced}.npz",
@@ -131,13 +133,14 @@ def run(domain: str, args: argparse.Namespace) -> None:
         "| fit s | cpu s |"
     )
     print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    overrides = {k: v for k, v in (("epochs", args.epochs), ("validation", args.validation)) if v is not None}
     for size in args.sizes or SIZES[domain]:
         for kind in args.kinds:
             runs = []
             for seed in range(args.seeds):
                 chosen = sorted(np.random.default_rng(seed).choice(train_count, size, replace=False))
                 subset = dataclasses.replace(pool, demos=tuple(pool.demos[i] for i in chosen))
-                training = TrainingConfig(seed=seed, **({"epochs": args.epochs} if args.epochs else {}))
+                training = TrainingConfig(seed=seed, **overrides)
                 wall, cpu = time.perf_counter(), time.process_time()
                 grounder = SymbolGrounder.fit(subset, KINDS[kind], training)
                 seconds, cpu_seconds = time.perf_counter() - wall, time.process_time() - cpu
@@ -167,6 +170,7 @@ def main() -> None:
     parser.add_argument("--test", type=int, default=20, help="held-out tasks")
     parser.add_argument("--preplaced", type=int, default=2, help="sorting: items starting in containers")
     parser.add_argument("--epochs", type=int, help="override the training epochs")
+    parser.add_argument("--validation", type=float, help="override the validation fraction")
     parser.add_argument("--cache", default=os.environ.get("TMPDIR", "/tmp") + "/probplan-sgn-benchmark")
     args = parser.parse_args()
     print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores)")

@@ -2,9 +2,9 @@
 
 The validation split holds out whole demonstrations, never single steps: the steps of one
 demonstration share most object poses, so a step-level split would validate on near
-copies of training states and stop far too late.  With fewer demonstrations than
-1 / ``validation`` there is no split (every demonstration is precious at 1–4 tasks), and
-every epoch runs.
+copies of training states and stop far too late.  When the split would hold out fewer than
+two demonstrations there is none (every demonstration is precious at 1–9 tasks, and one
+held-out demonstration is too noisy to stop on), and every epoch runs.
 
 Runs are reproducible: the initial weights and the batch order come from ``seed`` (torch's
 global random state is left as it was), and torch runs on ``threads`` threads during the
@@ -29,6 +29,9 @@ from torch import nn
 DEFAULT_THREADS = 1
 MIN_IMPROVEMENT = 1e-4  # relative: a loss must fall by this fraction to count as better
 CHECKPOINT_EVERY = 50  # epochs between checkpoints, at least
+# One held-out demonstration is too few to stop on: 8 stacking tasks split 7 + 1 read held-out
+# tasks with 2.48 wrong atoms per state, 8 + 0 with 2.02 (benchmarks/sgn.py, 3 seeds).
+MIN_VALIDATION_DEMOS = 2
 
 
 @dataclass(frozen=True)
@@ -78,8 +81,11 @@ class TrainingReport:
 
 
 def split_demos(count: int, fraction: float, seed: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """(training, validation) demonstration indices; the validation part is ⌊fraction · count⌋."""
+    """(training, validation) demonstration indices: ⌊fraction · count⌋ held out, or none if
+    that is fewer than ``MIN_VALIDATION_DEMOS``."""
     held_out = int(fraction * count)
+    if held_out < MIN_VALIDATION_DEMOS:
+        held_out = 0
     order = np.random.default_rng(seed).permutation(count)
     return tuple(sorted(order[held_out:].tolist())), tuple(sorted(order[:held_out].tolist()))
 

@@ -139,13 +139,13 @@ def test_separate_object_networks_train_too():
 
 
 def test_validation_holds_out_whole_demonstrations():
-    assert split_demos(4, 0.2, 0) == ((0, 1, 2, 3), ())
+    assert split_demos(9, 0.2, 0) == (tuple(range(9)), ())
     train, held_out = split_demos(10, 0.2, 5)
     assert len(held_out) == 2 and sorted(train + held_out) == list(range(10))
     grounder = SymbolGrounder.fit(
-        small_dataset("sorting"), TINY, TrainingConfig(epochs=3, min_steps=0, validation=0.25, patience=1)
+        small_dataset("sorting"), TINY, TrainingConfig(epochs=3, min_steps=0, validation=0.5, patience=1)
     )
-    assert len(grounder.validation_demos) == 1 and len(grounder.train_demos) == 3
+    assert len(grounder.validation_demos) == 2 and len(grounder.train_demos) == 2
     assert grounder.report.validation_errors is not None and grounder.report.epochs <= 3
 
 

@@ -6,8 +6,10 @@ the planning methods); the loop executes it in the simulator until an action is 
 new state, and asks again.  The episode ends when
 
 - ``done``: the controller has nothing left to do (an empty plan: it believes the goal
-  reached, or no attempt brings the belief closer);
-- ``no-plan``: the planner found no plan (SP on an invalid discretised state or goal);
+  reached; the policy chose STOP);
+- ``no-plan``: the planner returned no plan: SP found none (an invalid discretised state
+  or goal, or the expansion limit), CP found no attempt that brings the belief closer to
+  the goal distribution (the belief search's "unsolved");
 - ``iterations``: ``max_iterations`` plans were made (controllers that decide once per
   action, the policy, are bounded by the action budget instead);
 - ``budget``: ``max_actions`` actions were executed (rejected attempts count).

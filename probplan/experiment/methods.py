@@ -42,11 +42,11 @@ if TYPE_CHECKING:
 METHODS = ("cp", "cp-whole", "sp", "sp-heuristics", "policy", "oracle")
 LEARNED = tuple(m for m in METHODS if m != "oracle")
 LABELS = {
-    "cp": "CP (ours: continuous planner)",
+    "cp": "CP (continuous planner)",
     "cp-whole": "CP, goal from the whole demo",
     "sp": "SP (discretised SGN)",
     "sp-heuristics": "SP + manual heuristics",
-    "policy": "policy baseline (demo-conditioned network)",
+    "policy": "policy baseline (demo-conditioned net)",
     "oracle": "oracle (ground-truth symbols)",
 }
 

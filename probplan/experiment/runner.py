@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import multiprocessing
 import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -109,10 +110,21 @@ def run_sweep(
     arguments = [(sweep.config, size, seed, largest) for size, seed in cells]
     if cluster is not None:
         _run_on_dask(arguments, cluster, jobs, finished_cell, progress, poll)
-    elif jobs <= 1:
-        for args in arguments:
-            finished_cell(run_cell(*args))
-            progress()
+    elif jobs <= 1:  # in this process; a thread keeps the bar moving while a cell runs
+        stop = threading.Event()
+
+        def tick() -> None:
+            while not stop.wait(poll):
+                progress()
+
+        ticker = threading.Thread(target=tick, daemon=True)
+        ticker.start()
+        try:
+            for args in arguments:
+                finished_cell(run_cell(*args))
+        finally:
+            stop.set()
+            ticker.join()
     else:
         with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
             pending: set[Future] = {pool.submit(run_cell, *args) for args in arguments}

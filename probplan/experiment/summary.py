@@ -23,6 +23,7 @@ from probplan.experiment.methods import LABELS, METHODS
 # Student's t, two-sided 95 %, by degrees of freedom (no scipy in the core)
 T_975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228}
 Z_975 = 1.959964
+DODGE = 1.025
 
 
 @dataclass(frozen=True)
@@ -113,7 +114,7 @@ def plot(tables: Sequence[tuple[str, Sequence[Row]]], title: str, path: str | Pa
     import matplotlib.pyplot as plt
 
     panels = len(tables)
-    figure, axes = plt.subplots(1, panels, figsize=(6.4 * panels, 4.6), squeeze=False, sharey=True)
+    figure, axes = plt.subplots(1, panels, figsize=(max(8.0, 6.4 * panels), 5.4), squeeze=False, sharey=True)
     colours = dict(zip(METHODS, ("tab:red", "tab:orange", "tab:blue", "tab:green", "tab:purple", "black")))
     for axis, (criterion, table) in zip(axes[0], tables, strict=True):
         sizes = sorted({r.size for r in table if r.size != ORACLE_SIZE})
@@ -126,7 +127,9 @@ def plot(tables: Sequence[tuple[str, Sequence[Row]]], title: str, path: str | Pa
                 axis.axhline(r.mean, color=colours[method], linestyle="--", label=LABELS[method])
                 axis.axhspan(r.low, r.high, color=colours[method], alpha=0.06)
                 continue
-            x = [r.size for r in rows]
+            # a small horizontal offset per method (log axis), so that equal lines stay visible
+            dodge = DODGE ** (METHODS.index(method) - (len(METHODS) - 2) / 2)
+            x = [r.size * dodge for r in rows]
             axis.plot(x, [r.mean for r in rows], marker="o", color=colours[method], label=LABELS[method])
             axis.fill_between(
                 x, [r.low for r in rows], [r.high for r in rows], color=colours[method], alpha=0.15
@@ -141,9 +144,10 @@ def plot(tables: Sequence[tuple[str, Sequence[Row]]], title: str, path: str | Pa
         axis.set_title(criterion)
         axis.grid(alpha=0.3)
     axes[0][0].set_ylabel("success rate on unseen tasks")
-    axes[0][-1].legend(loc="lower right", fontsize=8)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="lower center", ncol=3 if panels > 1 else 2, fontsize=9, frameon=False)
     figure.suptitle(title)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0.14, 1, 1))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=120)

@@ -12,11 +12,12 @@ gbfs     h                    any; the search aims at speed
 =======  ===================  ========================================================
 
 States are evaluated when first generated (eager); a state the heuristic calls a dead end
-is remembered and never queued.  The goal is tested at expansion, which A* needs for
-optimality.  States map to their parent state and best g in two dicts; a queued item is
-``(g, state)``, and an item whose g is above the state's best g is stale and skipped.  A
-search without reopening (gbfs) still moves a state's parent to a cheaper path it finds,
-which costs nothing and shortens the plan.
+is remembered and never queued.  The goal is tested at expansion, which the cost bounds of
+A*, weighted A* and ucs need; greedy search tests it at generation.  States map to their
+parent state and best g in two dicts; a queued item is ``(g, state)``, and an item whose g
+is above the state's best g is stale and skipped.  A search without reopening (gbfs) still
+moves a state's parent to a cheaper path it finds, which costs nothing and shortens the
+plan.
 
 With preferred operators (hFF), successors reached by a preferred action of the expanded
 state also go into a second queue; the two are popped in alternation, and the preferred one
@@ -45,6 +46,9 @@ class Ordering:
     key: Callable[[int, int], object]
     reopen: bool  # whether a cheaper path to an expanded state expands it again
     reports_f: bool  # progress reports the f bound (optimal searches) besides best h
+    # test the goal when a state is generated: sound for a search that promises no bound,
+    # and it ends greedy search as soon as a goal appears, not when the queues reach it
+    goal_at_generation: bool = False
 
 
 def ordering(search: str, weight: float) -> Ordering:
@@ -55,7 +59,7 @@ def ordering(search: str, weight: float) -> Ordering:
     if search == "wastar":
         return Ordering("wastar", lambda g, h: (g + weight * h, h), reopen=True, reports_f=False)
     if search == "gbfs":
-        return Ordering("gbfs", lambda g, h: h, reopen=False, reports_f=False)
+        return Ordering("gbfs", lambda g, h: h, reopen=False, reports_f=False, goal_at_generation=True)
     raise ValueError(f"not a best-first search: {search!r}")
 
 
@@ -71,7 +75,7 @@ def best_first_search(
     """Search with ``order``; ``heuristic`` None means h = 0 everywhere (uniform cost)."""
     evaluate = heuristic if heuristic is not None else _zero
     with_preferred = getattr(heuristic, "with_preferred", None) if use_preferred else None
-    key, reopen = order.key, order.reopen
+    key, reopen, goal_at_generation = order.key, order.reopen, order.goal_at_generation
     applicable, keep, add, apply, plain, costs, is_goal = (
         model.applicable,
         model.keep,
@@ -134,6 +138,10 @@ def best_first_search(
             if old_g is None:
                 best_g[successor] = new_g
                 parents[successor] = state
+                if goal_at_generation and is_goal(successor):
+                    monitor.check(expanded, generated, evaluated)
+                    plan = model.plan_to(parents, successor)
+                    return monitor.result(Status.SOLVED, plan, model.plan_cost(plan), initial_h=h_of[initial])
                 h = evaluate(successor)
                 evaluated += 1
                 if h is None:

@@ -4,12 +4,15 @@
                                 [--configs NAME ...] [--results FILE] [--reuse]
     python benchmarks/search.py --ratios [--repeat 3] [--results FILE]
     python benchmarks/search.py --throughput [--repeat 3]
+    python benchmarks/search.py --check-plans [--results FILE]
 
 Default mode: every problem of the sets, with every configuration (ours, and the peers'
 when installed: pyperplan in /work/peers, Fast Downward's driver shipped by
 up_fast_downward), one process per run with ``--limit`` seconds and ``--memory`` MB.
-Every plan found is validated twice: by pddl-pyvalidator (``pyval``) and by ``probplan
-validate``.  Prints one line per problem (solved?, wall time, expansions, plan length per
+Every plan found is validated by ``probplan validate`` at once, and by pddl-pyvalidator
+(``pyval``) in a separate pass, ``--check-plans``: pyval is pure Python and needs minutes
+on some ADL plans, so it runs apart (even alongside) and writes its verdicts into the
+results file.  Prints one line per problem (solved?, wall time, expansions, plan length per
 configuration), coverage per domain, and the "Done when" figures.  Results go to
 ``--results`` (JSON, one record per run); ``--reuse`` keeps the records already there
 (the peers do not change between runs of ours) and runs only what is missing.
@@ -223,34 +226,47 @@ def _environment(planner: str) -> dict[str, str]:
     return env
 
 
-def validate(domain: Path, problem: Path, plan: list[str]) -> tuple[bool | None, bool]:
-    """(pyval's verdict, None when it is not installed or needs over PYVAL_SECONDS; ours)."""
+def validate_ours(domain: Path, problem: Path, plan: list[str]) -> bool:
     with tempfile.TemporaryDirectory() as tmp:
         plan_file = Path(tmp) / "plan"
         plan_file.write_text("\n".join(plan) + "\n")
-        theirs = None
-        if PYVAL.exists():
-            try:
-                out = subprocess.run(
-                    [str(PYVAL), "--json", str(domain), str(problem), str(plan_file)],
-                    capture_output=True,
-                    text=True,
-                    timeout=PYVAL_SECONDS,
-                )
-                theirs = json.loads(out.stdout).get("status") == "VALID"
-            except subprocess.TimeoutExpired:
-                pass
-            except json.JSONDecodeError:
-                theirs = False
-        ours = (
-            subprocess.run(
-                [PROBPLAN, "validate", str(domain), str(problem), str(plan_file)],
-                capture_output=True,
-                text=True,
-            ).returncode
-            == 0
-        )
-    return theirs, ours
+        command = [PROBPLAN, "validate", str(domain), str(problem), str(plan_file)]
+        return subprocess.run(command, capture_output=True, text=True).returncode == 0
+
+
+def validate_pyval(domain: Path, problem: Path, plan: list[str]) -> bool | None:
+    """pyval's verdict; None when it needs more than PYVAL_SECONDS."""
+    with tempfile.TemporaryDirectory() as tmp:
+        plan_file = Path(tmp) / "plan"
+        plan_file.write_text("\n".join(plan) + "\n")
+        command = [str(PYVAL), "--json", str(domain), str(problem), str(plan_file)]
+        try:
+            out = subprocess.run(command, capture_output=True, text=True, timeout=PYVAL_SECONDS)
+        except subprocess.TimeoutExpired:
+            return None
+    try:
+        return json.loads(out.stdout).get("status") == "VALID"
+    except json.JSONDecodeError:
+        return False
+
+
+def check_plans_mode(args: argparse.Namespace) -> int:
+    """Give every stored plan pyval's verdict (the slow half of validation, run apart).
+
+    Verdicts go to a companion file (``--results`` + ``.pyval``), so a coverage run may
+    keep appending to the results file meanwhile."""
+    if not PYVAL.exists():
+        print("pyval is not installed", file=sys.stderr)
+        return 1
+    for run in load_results(args.results):
+        if run.plan is None or run.valid_pyval is not None:
+            continue
+        valid = validate_pyval(*_paths(run), run.plan)
+        print(f"{run.config:<20}{run.domain:<24}{run.problem:<24}pyval {valid}", flush=True)
+        if valid is not None:
+            with _verdicts_file(args.results).open("a") as out:
+                out.write(json.dumps({"key": _key(run), "plan": run.plan, "valid": valid}) + "\n")
+    return 0
 
 
 def available(config: str) -> bool:
@@ -263,9 +279,28 @@ def available(config: str) -> bool:
 
 
 def load_results(path: Path) -> list[Run]:
+    """The runs in ``path``, with the pyval verdicts of its ``.pyval`` companion merged in."""
     if not path.exists():
         return []
-    return [Run(**json.loads(line)) for line in path.read_text().splitlines() if line.strip()]
+    runs = [Run(**json.loads(line)) for line in path.read_text().splitlines() if line.strip()]
+    verdicts = _verdicts_file(path)
+    if verdicts.exists():
+        found = {}
+        for line in verdicts.read_text().splitlines():
+            record = json.loads(line)
+            found[record["key"], tuple(record["plan"])] = record["valid"]
+        for run in runs:
+            if run.plan is not None and run.valid_pyval is None:
+                run.valid_pyval = found.get((_key(run), tuple(run.plan)))
+    return runs
+
+
+def _verdicts_file(path: Path) -> Path:
+    return path.with_name(path.name + ".pyval")
+
+
+def _key(run: Run) -> str:
+    return f"{run.config}/{run.set}/{run.domain}/{run.problem}"
 
 
 def coverage_mode(args: argparse.Namespace) -> int:
@@ -293,7 +328,7 @@ def coverage_mode(args: argparse.Namespace) -> int:
                 if plan is not None:
                     run.length = len(plan)
                     run.plan = plan
-                    run.valid_pyval, run.valid_ours = validate(domain, problem, plan)
+                    run.valid_ours = validate_ours(domain, problem, plan)
                 results.append(run)
                 with args.results.open("a") as out:
                     out.write(json.dumps(asdict(run)) + "\n")
@@ -456,12 +491,15 @@ def main() -> int:
     parser.add_argument("--reuse", action="store_true", help="keep the runs already in --results")
     parser.add_argument("--ratios", action="store_true")
     parser.add_argument("--throughput", action="store_true")
+    parser.add_argument("--check-plans", action="store_true", help="pyval on the stored plans")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--probplan-src", help="run the probplan package in this folder")
     args = parser.parse_args()
     global PROBPLAN_SRC
     PROBPLAN_SRC = args.probplan_src
     os.environ.setdefault("PYTHONHASHSEED", "0")
+    if args.check_plans:
+        return check_plans_mode(args)
     if args.throughput:
         return throughput_mode(args)
     if args.ratios:

@@ -172,9 +172,12 @@ class _Search:
         if self.breadth_first:
             self.fifo: deque[int] = deque()
             self.reopen = False
+            self.goal_at_generation = True
         else:
             order = ordering(options.algorithm, options.weight)
             self.key_of, self.reopen = order.key, order.reopen
+            # as the discrete search: greedy search stops at a goal child, A* at expansion
+            self.goal_at_generation = order.goal_at_generation
             self.queue: BucketQueue[int] = BucketQueue()
         # a crisp key is a state, so a cheaper path may take over the node (as in the discrete
         # search); a soft key covers beliefs that differ, and each node keeps its own path
@@ -264,7 +267,8 @@ class _Search:
         return self.finish(Status.SOLVED, self.best)
 
     def expand(self, node: int) -> int | None:
-        """Generate the node's successors; the first goal child in breadth-first search."""
+        """Generate the node's successors; the first goal child where the search tests the
+        goal at generation (breadth-first and greedy search)."""
         nodes, model, options = self.nodes, self.model, self.options
         self.best_improved = False
         p = nodes.belief(node)
@@ -328,7 +332,7 @@ class _Search:
                 self.best_improved = True
                 self.monitor.check(self.expanded, self.generated)
                 self.monitor.report(f"best distance {h_list[r]:.4f} at g {g_child}")
-            if self.breadth_first and violation_list[r] == 0:
+            if self.goal_at_generation and violation_list[r] == 0:
                 return child
             self.push(child)
         return None

@@ -8,6 +8,8 @@ zero-cost actions, where the relaxations need the most care.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from hypothesis import HealthCheck, given, settings
 from task_strategies import goal_distances, tasks, to_bits, transitions
 
@@ -117,3 +119,21 @@ def test_hff_pays_an_action_twice_when_its_relaxed_plan_needs_it_twice():
     state = task.bits.init
     assert HMax(task)(state) == 2
     assert HFF(task)(state) == 2
+
+
+@SETTINGS
+@given(tasks())
+def test_unit_cost_heuristics_bound_the_fewest_actions(task):
+    unit_task = replace(task, actions=tuple(replace(a, cost=1) for a in task.actions))
+    fewest = goal_distances(unit_task)
+    heuristics = {name: make_heuristic(name, task, unit_cost=True) for name in ("blind", "hmax", "lmcut")}
+    hff = make_heuristic("hff", task, unit_cost=True)
+    for state in transitions(task):
+        bits = to_bits(state)
+        hmax = heuristics["hmax"](bits)
+        for name, h in heuristics.items():
+            value = h(bits)
+            if state in fewest:
+                assert value is not None and value <= fewest[state], name
+        if hmax is not None:
+            assert hmax <= hff(bits)

@@ -28,6 +28,7 @@ from probplan.outcome import Limits, SearchResult, Status
 from probplan.search import (
     DEFAULT_SEARCH,
     DEFAULT_WEIGHT,
+    HEURISTIC_COSTS,
     HEURISTICS,
     SEARCHES,
     default_heuristic,
@@ -74,6 +75,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--preferred",
         action=argparse.BooleanOptionalAction,
         help="use hff's preferred operators (default: on for gbfs with hff)",
+    )
+    parser.add_argument(
+        "--heuristic-costs",
+        choices=HEURISTIC_COSTS,
+        help="what the heuristic counts: the actions' costs, or 1 per action "
+        "(default: unit for gbfs, task for the others)",
     )
     parser.add_argument("--time-limit", type=_positive(float), metavar="SECONDS")
     parser.add_argument("--memory-limit", type=_positive(int), metavar="MB")
@@ -126,6 +133,7 @@ def _solve_pddl(args: argparse.Namespace, limits: Limits, times: StageTimes):
             limits,
             weight=args.weight or DEFAULT_WEIGHT,
             preferred=args.preferred,
+            heuristic_costs=args.heuristic_costs,
             progress=progress,
         )
     return task, result

@@ -28,10 +28,12 @@ __all__ = [
     "DEFAULT_SEARCH",
     "DEFAULT_HEURISTIC",
     "DEFAULT_WEIGHT",
+    "HEURISTIC_COSTS",
     "default_heuristic",
 ]
 
 SEARCHES = ("bfs", "ucs", "gbfs", "astar", "wastar")
+HEURISTIC_COSTS = ("task", "unit")
 DEFAULT_SEARCH = "gbfs"
 DEFAULT_HEURISTIC = "hff"
 DEFAULT_WEIGHT = 2.0
@@ -54,13 +56,18 @@ def plan(
     *,
     weight: float = DEFAULT_WEIGHT,
     preferred: bool | None = None,
+    heuristic_costs: str | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> SearchResult:
     """Search ``task``; the plan in the result is a tuple of indices into ``task.actions``.
 
     ``heuristic`` None takes the search's default; ``preferred`` None uses preferred
-    operators whenever greedy search runs with a heuristic that has them.  ``progress``
-    receives a line on every new best h (or f bound) and every few seconds.
+    operators whenever greedy search runs with a heuristic that has them.
+    ``heuristic_costs``: ``"task"`` (the actions' costs) or ``"unit"`` (every action 1:
+    the heuristic estimates how many actions remain); None takes ``"unit"`` for greedy
+    search, which does not minimise cost and finds plans faster aiming at few actions, and
+    ``"task"`` for the others, whose cost bounds need it.  ``progress`` receives a line on
+    every new best h (or f bound) and every few seconds.
     """
     if search not in SEARCHES:
         raise InputError(f"unknown search {search!r}; expected one of {', '.join(SEARCHES)}")
@@ -74,6 +81,10 @@ def plan(
         raise InputError(f"unknown heuristic {heuristic!r}; expected one of {', '.join(HEURISTICS)}")
     if preferred and heuristic != "hff":
         raise UnsupportedFeature(f"preferred operators need hff, not {heuristic}")
+    if heuristic_costs is None:
+        heuristic_costs = "unit" if search == "gbfs" else "task"
+    elif heuristic_costs not in HEURISTIC_COSTS:
+        raise InputError(f"heuristic costs are 'task' or 'unit', not {heuristic_costs!r}")
     if search == "wastar" and not weight >= 1:
         raise InputError(f"the weight of weighted A* must be at least 1, got {weight}")
     monitor = Monitor(limits or Limits(), progress)
@@ -82,7 +93,11 @@ def plan(
         model = SuccessorGenerator(task)
         if search == "bfs":
             return breadth_first_search(model, monitor)
-        evaluator = make_heuristic(heuristic, task, monitor) if heuristic else None
+        evaluator = (
+            make_heuristic(heuristic, task, monitor, unit_cost=heuristic_costs == "unit")
+            if heuristic
+            else None
+        )
         return best_first_search(
             model,
             evaluator,

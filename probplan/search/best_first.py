@@ -20,8 +20,8 @@ moves a state's parent to a cheaper path it finds, which costs nothing and short
 plan.
 
 With preferred operators (hFF), successors reached by a preferred action of the expanded
-state also go into a second queue; the two are popped in alternation, and the preferred one
-is favoured for a while after every new best h, as in Fast Downward's eager greedy search.
+state also go into a second queue; the two are popped in alternation, as in Fast
+Downward's eager greedy search.
 The heuristic is evaluated once more for each expanded state to get its preferred actions:
 storing them for every queued state would cost far more memory than the time saved.
 """
@@ -151,8 +151,6 @@ def best_first_search(
                 queue.push(key(new_g, h), (new_g, successor), action in preferred)
                 if h < best_h:
                     best_h = h
-                    if with_preferred is not None:
-                        queue.boost()
                     monitor.check(expanded, generated, evaluated)
                     monitor.report(f"best h {h} at g {new_g}")
             elif new_g < old_g:

@@ -48,20 +48,22 @@ class BucketQueue(Generic[Item]):
 
 
 class AlternationQueue(Generic[Item]):
-    """A regular and a preferred-successor queue, popped in turn, as Fast Downward alternates.
+    """A regular and a preferred-successor queue, popped in turn (Fast Downward's eager
+    alternation open list, without boosting).
 
-    Each queue counts how often it was chosen; the non-empty queue with the lower count goes
-    next (the regular one on ties).  :meth:`boost` lowers the preferred queue's count by
-    ``boost_amount`` when the search makes progress, so it is then favoured for a while.
+    Every item goes into the regular queue, items reached by a preferred action also into
+    the preferred one; the two take turns while both hold items.  Boosting the preferred
+    queue after progress (Fast Downward's lazy-search default) was measured on the
+    benchmarks: it saves half the expansions on blocks, and costs 120x on miconic-fulladl
+    f10-0, where the preferred actions circle on a plateau.
     """
 
-    __slots__ = ("regular", "preferred", "_counts", "boost_amount")
+    __slots__ = ("regular", "preferred", "_turn")
 
-    def __init__(self, boost_amount: int = 1000) -> None:
+    def __init__(self) -> None:
         self.regular: BucketQueue[Item] = BucketQueue()
         self.preferred: BucketQueue[Item] = BucketQueue()
-        self._counts = [0, 0]
-        self.boost_amount = boost_amount
+        self._turn = 0
 
     def __len__(self) -> int:
         return len(self.regular) + len(self.preferred)
@@ -72,12 +74,7 @@ class AlternationQueue(Generic[Item]):
             self.preferred.push(key, item)
 
     def pop(self) -> Item:
-        counts = self._counts
-        if not self.preferred or (self.regular and counts[0] <= counts[1]):
-            counts[0] += 1
-            return self.regular.pop()
-        counts[1] += 1
-        return self.preferred.pop()
-
-    def boost(self) -> None:
-        self._counts[1] -= self.boost_amount
+        self._turn ^= 1
+        if self.preferred and (self._turn or not self.regular):
+            return self.preferred.pop()
+        return self.regular.pop()

@@ -27,8 +27,12 @@ class Heuristic(Protocol):
 HEURISTICS = ("blind", "goalcount", "hmax", "hadd", "hff", "lmcut")
 
 
-def make_heuristic(name: str, task: Task, monitor: Monitor | None = None) -> Heuristic:
+def make_heuristic(
+    name: str, task: Task, monitor: Monitor | None = None, unit_cost: bool = False
+) -> Heuristic:
+    """``unit_cost``: estimate the number of actions to the goal instead of their cost."""
     if name == "lmcut":
-        return LMCut(task, monitor)
-    classes = {"blind": Blind, "goalcount": GoalCount, "hmax": HMax, "hadd": HAdd, "hff": HFF}
-    return classes[name](task)
+        return LMCut(task, monitor, unit_cost)
+    if name == "goalcount":
+        return GoalCount(task)  # counts goals, costs play no part
+    return {"blind": Blind, "hmax": HMax, "hadd": HAdd, "hff": HFF}[name](task, unit_cost)

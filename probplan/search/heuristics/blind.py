@@ -13,10 +13,11 @@ class Blind:
     name = "blind"
     admissible = True
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, unit_cost: bool = False) -> None:
         bits = task.bits
         self.goal_pos, self.goal_neg = bits.goal_pos, bits.goal_neg
-        self.min_cost = min((action.cost for action in task.actions), default=0)
+        costs = [1 if unit_cost else action.cost for action in task.actions]
+        self.min_cost = min(costs, default=0)
 
     def __call__(self, state: int) -> int:
         if state & self.goal_pos == self.goal_pos and not state & self.goal_neg:

@@ -36,8 +36,8 @@ class LMCut:
     name = "lmcut"
     admissible = True
 
-    def __init__(self, task: Task, monitor: Monitor | None = None) -> None:
-        relaxed = RelaxedTask.of(task)
+    def __init__(self, task: Task, monitor: Monitor | None = None, unit_cost: bool = False) -> None:
+        relaxed = RelaxedTask.of(task, unit_cost)
         self.monitor = monitor
         self.positions = BitPositions(relaxed.num_facts)
         self.mask_of = relaxed.facts_mask
@@ -50,7 +50,7 @@ class LMCut:
         self.pre = [pre or (start,) for pre in relaxed.pre] + [relaxed.goal or (start,)]
         self.add = [*relaxed.add, (goal,)]
         self.action = [*relaxed.action, -1]
-        self._op_costs = [task.actions[a].cost if a >= 0 else 0 for a in self.action]
+        self._op_costs = [*relaxed.cost, 0]
         self.operators_of: list[list[int]] = [[] for _ in task.actions]
         for op, a in enumerate(self.action):
             if a >= 0:

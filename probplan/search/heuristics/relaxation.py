@@ -35,8 +35,8 @@ _PACK = 1 << 62
 
 
 class RelaxedExploration:
-    def __init__(self, task: Task) -> None:
-        relaxed = RelaxedTask.of(task)
+    def __init__(self, task: Task, unit_cost: bool = False) -> None:
+        relaxed = RelaxedTask.of(task, unit_cost)
         self.relaxed = relaxed
         self.positions = BitPositions(relaxed.num_facts)
         relevant = sum(1 << fact for fact in relaxed.goal)
@@ -128,8 +128,8 @@ class HMax:
     name = "hmax"
     admissible = True
 
-    def __init__(self, task: Task) -> None:
-        self.exploration = RelaxedExploration(task)
+    def __init__(self, task: Task, unit_cost: bool = False) -> None:
+        self.exploration = RelaxedExploration(task, unit_cost)
 
     def __call__(self, state: int) -> int | None:
         explored = self.exploration.explore(state, additive=False)
@@ -143,8 +143,8 @@ class HAdd:
     name = "hadd"
     admissible = False
 
-    def __init__(self, task: Task) -> None:
-        self.exploration = RelaxedExploration(task)
+    def __init__(self, task: Task, unit_cost: bool = False) -> None:
+        self.exploration = RelaxedExploration(task, unit_cost)
 
     def __call__(self, state: int) -> int | None:
         explored = self.exploration.explore(state, additive=True)
@@ -158,8 +158,8 @@ class HFF:
     name = "hff"
     admissible = False
 
-    def __init__(self, task: Task) -> None:
-        self.exploration = RelaxedExploration(task)
+    def __init__(self, task: Task, unit_cost: bool = False) -> None:
+        self.exploration = RelaxedExploration(task, unit_cost)
 
     def __call__(self, state: int) -> int | None:
         explored = self.exploration.explore(state, additive=True)

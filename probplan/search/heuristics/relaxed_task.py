@@ -35,7 +35,8 @@ class RelaxedTask:
     num_atoms: int
 
     @classmethod
-    def of(cls, task: Task) -> RelaxedTask:
+    def of(cls, task: Task, unit_cost: bool = False) -> RelaxedTask:
+        """The relaxation; ``unit_cost`` prices every action at 1 (axioms stay at 0)."""
         n = task.num_atoms
         basic = task.num_basic
         negated = {atom for action in task.actions for atom in action.pre_neg}
@@ -64,12 +65,13 @@ class RelaxedTask:
 
         for index, action in enumerate(task.actions):
             requires = condition(action.pre_pos, action.pre_neg)
-            operator(requires, effect(action.add, action.delete), action.cost, index)
+            action_cost = 1 if unit_cost else action.cost
+            operator(requires, effect(action.add, action.delete), action_cost, index)
             for e in action.conditional:
                 operator(
                     requires | condition(e.condition_pos, e.condition_neg),
                     effect(e.add, e.delete),
-                    action.cost,
+                    action_cost,
                     index,
                 )
         for axiom in task.axioms:

@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         clock = time.perf_counter()
         run_sweep(sweep, jobs=args.jobs, cluster=args.cluster)
         _record_run(config, time.perf_counter() - clock)
-    for path in write_summary(config):
+    for path in write_summary(config, sweep):
         print(f"wrote {path}")
     return 0
 
@@ -143,12 +143,20 @@ def _commit() -> str | None:
         return None
 
 
-def write_summary(config) -> list[Path]:
+def write_summary(config, sweep) -> list[Path]:
+    """The combined CSV of every finished episode in DIR; the tables and the plot of the
+    sweep's sizes and seeds (``--summary-only --seeds 1``: the curves of seed 0 alone)."""
+    from probplan.experiment.cell import ORACLE_SIZE
     from probplan.experiment.store import Store
     from probplan.experiment.summary import csv_table, markdown, plot, summarise
 
     store = Store(config.out, config.domain)
-    rows = store.rows()
+    sizes, seeds = {*sweep.sizes, ORACLE_SIZE}, {str(s) for s in sweep.seeds}
+    rows = [
+        r
+        for r in store.rows()
+        if int(r["size"]) in sizes and r["seed"] in seeds and r["method"] in config.methods
+    ]
     if not rows:
         raise InputError(f"{config.out}: no finished episodes of {config.domain} to summarise")
     written = [store.combine()]

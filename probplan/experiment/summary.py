@@ -89,8 +89,9 @@ def markdown(table: Sequence[Row], title: str) -> str:
     episodes = sorted({r.episodes // max(r.seeds, 1) for r in table})
     lines += [
         "",
-        f"Success rate in % (mean over {'/'.join(map(str, seeds))} seeds, 95 % t interval over seeds); "
-        f"{'/'.join(map(str, episodes))} test episodes per seed; columns: training tasks.",
+        f"Success rate in % on unseen tasks; columns: training tasks. Mean over "
+        f"{'/'.join(map(str, seeds))} seed(s), 95 % interval: Student's t over seeds (with one seed, "
+        f"Wilson over the episodes); {'/'.join(map(str, episodes))} test episodes per seed.",
     ]
     return "\n".join(lines) + "\n"
 

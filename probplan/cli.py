@@ -27,7 +27,14 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "experiment": ("probplan.experiment.command", "run the one-shot imitation experiments"),
 }
 
-EXTRAS = {"torch": "sgn", "pybullet": "sim", "matplotlib": "plots", "PIL": "sim", "dask": "cluster", "distributed": "cluster"}
+EXTRAS = {
+    "torch": "sgn",
+    "pybullet": "sim",
+    "PIL": "sim",
+    "matplotlib": "plots",
+    "dask": "cluster",
+    "distributed": "cluster",
+}
 
 
 def _usage() -> str:

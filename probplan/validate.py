@@ -58,17 +58,27 @@ class LiftedWorld:
             for f in problem.numeric_init
         }
         self.actions = {a.name: a for a in domain.actions}
-        self.derived_defs: dict[str, list[ast.DerivedDef]] = {}
+        self._members: dict[tuple[str, ...], list[str]] = {}
+        declared = {p.name: p for p in domain.predicates}
+        # the bindings a derived definition is tried on: its head's types, narrowed by the
+        # predicate's declared ones (psr writes (:derived (upstream ?x ?sx ?y ?sy) ...) untyped)
+        self.derived_defs: dict[str, list[tuple[ast.DerivedDef, list[dict[str, str]]]]] = {}
         for d in domain.derived:
-            self.derived_defs.setdefault(d.predicate, []).append(d)
+            params = declared[d.predicate].params if d.predicate in declared else d.params
+            domains = []
+            for head, decl in zip(d.params, params):
+                allowed = set(self.members(decl.types))
+                domains.append([o for o in self.members(head.types) if o in allowed])
+            envs = [dict(zip((p.name for p in d.params), values)) for values in itertools.product(*domains)]
+            self.derived_defs.setdefault(d.predicate, []).append((d, envs))
         self.strata = _strata(domain.derived)
 
     def members(self, types: Sequence[str]) -> list[str]:
-        result: list[str] = []
-        for t in types:
-            for o in self.objects_of.get(t, ()):
-                if o not in result:
-                    result.append(o)
+        key = tuple(types)
+        result = self._members.get(key)
+        if result is None:
+            result = list(dict.fromkeys(o for t in types for o in self.objects_of.get(t, ())))
+            self._members[key] = result
         return result
 
     # --- conditions ------------------------------------------------------------------
@@ -122,8 +132,8 @@ class LiftedWorld:
             while changed:
                 changed = False
                 for predicate in stratum:
-                    for definition in self.derived_defs[predicate]:
-                        for env in self.bindings(definition.params, {}):
+                    for definition, envs in self.derived_defs[predicate]:
+                        for env in envs:
                             args = tuple(env[p.name] for p in definition.params)
                             if (predicate, args) not in state and self.holds(
                                 definition.body, env, state

@@ -24,6 +24,7 @@ from probplan.normalize import Literal
 from probplan.pddl.syntax import EQUALITY
 
 Fact = tuple[str, ...]
+_COMPILED: dict[str, object] = {}  # generated join source -> compiled code, for every grounding
 Handler = Callable[[tuple[str, ...]], None]
 
 
@@ -47,7 +48,6 @@ class Exploration:
         self._queue: deque[tuple[str, Fact]] = deque()
         self._static_sizes = static_sizes
         self._certain = certain  # for negated static filters: facts certainly true
-        self._counter = 0
 
     # --- facts ---------------------------------------------------------------------
 
@@ -208,8 +208,10 @@ class Exploration:
         head = "(" + "".join(f"{bound[v]}, " for v in rule.head) + ")"
         lines.append(f"{indent * depth}handler({head})")
         source = "\n".join(lines)
-        exec(compile(source, f"<join {self._counter}>", "exec"), namespace)
-        self._counter += 1
+        code = _COMPILED.get(source)
+        if code is None:  # rules of one shape (e.g. many conditional effects) share the code
+            code = _COMPILED[source] = compile(source, f"<join {len(_COMPILED)}>", "exec")
+        exec(code, namespace)
         return namespace["join" if first is None else "trigger"]  # type: ignore[return-value]
 
     def _join_order(self, rule: CompiledRule, first: int | None) -> list[int]:

@@ -437,9 +437,10 @@ def _type_mismatch(
 ) -> InputError:
     param = signature.params[index]
     wanted = " or ".join(repr(t) for t in param.types)
-    declared = sorted(types - {OBJECT_TYPE}) or [OBJECT_TYPE]
+    declared = sorted(types - {OBJECT_TYPE}) or [OBJECT_TYPE]  # its type and supertypes
+    kinds = f"type {declared[0]!r}" if len(declared) == 1 else "types " + ", ".join(map(repr, declared))
     return InputError(
-        f"type mismatch: {arg.name!r} is of type {' '.join(map(repr, declared))}, but argument "
+        f"type mismatch: {arg.name!r} is of {kinds}, but argument "
         f"{index + 1} of {what} {signature.name!r} ({param.name}) expects {wanted}",
         arg.location,
     )

@@ -5,6 +5,7 @@
     python benchmarks/search.py --ratios [--repeat 3] [--results FILE]
     python benchmarks/search.py --throughput [--repeat 3]
     python benchmarks/search.py --check-plans [--results FILE]
+    python benchmarks/search.py --generators [--repeat 3]
 
 Default mode: every problem of the sets, with every configuration (ours, and the peers'
 when installed: pyperplan in /work/peers, Fast Downward's driver shipped by
@@ -20,6 +21,10 @@ configuration), coverage per domain, and the "Done when" figures.  Results go to
 ``--ratios``: on the problems where pyperplan needed 1-30 s in the results file, runs ours
 and pyperplan's same algorithm and heuristic alternately ``--repeat`` times and prints the
 median whole-process wall-time ratios.
+
+``--generators``: blind breadth-first search in this process, finding the applicable
+actions with the compiled decision tree, the same tree walked as data, or a test of every
+action: expansions per CPU second (up to 300,000 expansions per run).
 
 ``--throughput``: blind breadth-first search on the blocks and gripper problems of the sets
 (ours, FD's ``astar(blind())`` and pyperplan's ``bfs``): expansions per second of search
@@ -480,6 +485,54 @@ def throughput_mode(args: argparse.Namespace) -> int:
     return 0
 
 
+def generators_mode(args: argparse.Namespace) -> int:
+    """Blind BFS in this process with three ways of finding the applicable actions."""
+    from probplan import api
+    from probplan.outcome import Limits
+    from probplan.search.bfs import breadth_first_search
+    from probplan.search.monitor import Monitor
+    from probplan.search.successors import (
+        SuccessorGenerator,
+        _data_walk,
+        _preconditions,
+        build_tree,
+    )
+
+    print(
+        f"{'domain':<10}{'problem':<18}{'compiled tree':>16}{'tree as data':>16}{'every action':>16}"
+        "   (expansions per CPU second, median of --repeat)"
+    )
+    for _, domain_name, domain, problem in problems(args.sets, None):
+        if domain_name not in ("blocks", "gripper"):
+            continue
+        task = api.load_task(domain, problem)
+        pres = [_preconditions(a.pre_pos, a.pre_neg) for a in task.actions]
+        bits = task.bits
+        tests = list(enumerate(zip(bits.pre_pos, bits.pre_neg)))
+
+        def test_all(state, tests=tests):
+            return [i for i, (pos, neg) in tests if state & pos == pos and not state & neg]
+
+        variants = {
+            "compiled": None,
+            "data": _data_walk(build_tree(pres)),
+            "every": test_all,
+        }
+        cells = []
+        for applicable in variants.values():
+            rates = []
+            for _ in range(args.repeat):
+                model = SuccessorGenerator(task)
+                if applicable is not None:
+                    model.applicable = applicable
+                start = time.process_time()
+                result = breadth_first_search(model, Monitor(Limits(max_expansions=300_000), None))
+                rates.append(result.expanded / (time.process_time() - start))
+            cells.append(f"{statistics.median(rates):>16,.0f}")
+        print(f"{domain_name:<10}{problem.stem:<18}" + "".join(cells), flush=True)
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sets", nargs="+", default=["benchmarks"])
@@ -491,6 +544,7 @@ def main() -> int:
     parser.add_argument("--reuse", action="store_true", help="keep the runs already in --results")
     parser.add_argument("--ratios", action="store_true")
     parser.add_argument("--throughput", action="store_true")
+    parser.add_argument("--generators", action="store_true")
     parser.add_argument("--check-plans", action="store_true", help="pyval on the stored plans")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--probplan-src", help="run the probplan package in this folder")
@@ -500,6 +554,8 @@ def main() -> int:
     os.environ.setdefault("PYTHONHASHSEED", "0")
     if args.check_plans:
         return check_plans_mode(args)
+    if args.generators:
+        return generators_mode(args)
     if args.throughput:
         return throughput_mode(args)
     if args.ratios:

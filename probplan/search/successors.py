@@ -27,6 +27,7 @@ Literal = tuple[int, bool]  # (atom, required truth value)
 
 _MAX_COMPILED_DEPTH = 80  # CPython refuses more than 100 levels of indentation
 _MAX_COMPILED_LINES = 400_000  # beyond this, compiling costs more than the walk loses
+_SWITCH_MIN = 8  # positive children from which a node becomes a switch
 
 
 class SuccessorGenerator:
@@ -153,29 +154,65 @@ def compile_applicable(preconditions: Sequence[Sequence[Literal]]) -> Callable[[
 
 
 def _compiled_walk(root: Node) -> Callable[[int], list[int]]:
-    lines = []
-    atoms: set[int] = set()
+    """The tree as nested ``if`` tests; a node with many positive children as a switch.
 
-    def emit(node: Node, indent: str) -> None:
+    A switch ANDs the state with the mask of its children's atoms and visits only the
+    children whose atom is set (each compiled into a function of its own, reached through
+    a dict from bit to function): gripper's ``at-robby`` and ``free`` nodes have dozens of
+    children of which one or two hold.  Measured on blind BFS: +30% expansions per second
+    on gripper prob10, +10-20% on logistics, -3% on blocks (whose wide nodes hold several
+    true children each).
+    """
+    atoms: set[int] = set()
+    functions: list[tuple[str, list[str]]] = []
+    switches: list[tuple[str, dict[int, str]]] = []
+
+    def emit(node: Node, indent: str, lines: list[str]) -> None:
         here, children = node
         if here:
             lines.append(f"{indent}found += {here!r}")
-        for (atom, value), child in children:
+        positive = [(atom, child) for (atom, value), child in children if value]
+        sequential = children
+        if len(positive) >= _SWITCH_MIN:
+            sequential = [(lit, child) for lit, child in children if not lit[1]]
+            table = {}
+            for atom, child in positive:
+                name = f"f{len(functions)}"
+                body: list[str] = []
+                functions.append((name, body))
+                emit(child, "  ", body)
+                table[atom] = name
+                atoms.add(atom)
+            switch = f"s{len(switches)}"
+            switches.append((switch, table))
+            lines += [
+                f"{indent}m = state & m{switch}",
+                f"{indent}while m:",
+                f"{indent} low = m & -m",
+                f"{indent} m ^= low",
+                f"{indent} {switch}[low](state, found)",
+            ]
+        for (atom, value), child in sequential:
             atoms.add(atom)
             lines.append(f"{indent}if {'' if value else 'not '}state & b{atom}:")
-            emit(child, indent + " ")
+            emit(child, indent + " ", lines)
 
-    emit(root, "  ")
-    source = "\n".join(
-        ["def make(masks):"]
-        + [f" b{atom} = masks[{atom}]" for atom in sorted(atoms)]
-        + [" def applicable(state):", "  found = []"]
-        + lines
-        + ["  return found", " return applicable"]
-    )
+    root_lines: list[str] = []
+    emit(root, "  ", root_lines)
+    source = ["def make(masks, switch_masks):"]
+    source += [f" b{atom} = masks[{atom}]" for atom in sorted(atoms)]
+    source += [f" m{name} = switch_masks[{i}]" for i, (name, _) in enumerate(switches)]
+    for name, body in functions:
+        source += [f" def {name}(state, found):", *(body or ["  pass"])]
+    source += [
+        f" {name} = {{" + ", ".join(f"b{a}: {f}" for a, f in table.items()) + "}" for name, table in switches
+    ]
+    source += [" def applicable(state):", "  found = []", *root_lines]
+    source += ["  return found", " return applicable"]
     namespace: dict = {}
-    exec(compile(source, "<successor generator>", "exec"), namespace)  # noqa: S102
-    return namespace["make"]({atom: 1 << atom for atom in atoms})
+    exec(compile("\n".join(source), "<successor generator>", "exec"), namespace)  # noqa: S102
+    switch_masks = [sum(1 << atom for atom in table) for _, table in switches]
+    return namespace["make"]({atom: 1 << atom for atom in atoms}, switch_masks)
 
 
 def _data_walk(root: Node) -> Callable[[int], list[int]]:

@@ -134,5 +134,7 @@ def test_unknown_names_and_refused_combinations_are_errors():
         plan(task, "gbfs", "hm2")
     with pytest.raises(UnsupportedFeature, match="bfs takes no heuristic"):
         plan(task, "bfs", "hff")
+    assert plan(task, "bfs", "blind").plan == plan(task, "bfs").plan
+    assert plan(task, "ucs", "blind").plan == plan(task, "ucs").plan
     with pytest.raises(UnsupportedFeature, match="preferred operators need hff"):
         plan(task, "gbfs", "hadd", preferred=True)

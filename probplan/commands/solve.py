@@ -86,7 +86,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--memory-limit", type=_positive(int), metavar="MB")
     parser.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    parser.add_argument("--quiet", action="store_true", help="no progress or statistics on stderr")
+    parser.add_argument("--quiet", action="store_true", help="no progress, statistics or warnings on stderr")
     add_arguments(parser)
 
 
@@ -117,7 +117,9 @@ def _solve_pddl(args: argparse.Namespace, limits: Limits, times: StageTimes):
     from probplan.search import plan
 
     progress = None if args.quiet else _to_stderr
-    task = api.load_task(args.domain, args.problem, times=times)
+    task = api.load_task(
+        args.domain, args.problem, times=times, warn=None if args.quiet else _warning_to_stderr
+    )
     search = args.search or DEFAULT_SEARCH
     heuristic = args.heuristic or default_heuristic(search)
     if progress:
@@ -137,6 +139,10 @@ def _solve_pddl(args: argparse.Namespace, limits: Limits, times: StageTimes):
             progress=progress,
         )
     return task, result
+
+
+def _warning_to_stderr(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
 
 
 def _to_stderr(line: str) -> None:

@@ -4,8 +4,8 @@ Searches: ``bfs`` (fewest actions), ``ucs`` (cheapest), ``gbfs`` (greedy best-fi
 ``astar``, ``wastar`` (weighted A*).  Heuristics: ``blind``, ``goalcount``, ``hmax``,
 ``hadd``, ``hff`` (with preferred operators for greedy search), ``lmcut``.  Every
 combination handles negative preconditions, conditional effects, axioms and action costs;
-``bfs`` and ``ucs`` take no heuristic.  See docs/search.md for what each minimises and why
-the defaults are what they are.
+``bfs`` and ``ucs`` take no heuristic (``blind`` is accepted: it is what they do).  See
+docs/search.md for what each minimises and why the defaults are what they are.
 """
 
 from __future__ import annotations
@@ -71,7 +71,8 @@ def plan(
     """
     if search not in SEARCHES:
         raise InputError(f"unknown search {search!r}; expected one of {', '.join(SEARCHES)}")
-    if heuristic is None:
+    if heuristic is None or (search in _BLIND_SEARCHES and heuristic == "blind"):
+        # bfs and ucs are blind by nature: naming blind is accepted and changes nothing
         heuristic = default_heuristic(search)
     elif search in _BLIND_SEARCHES:
         raise UnsupportedFeature(

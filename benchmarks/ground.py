@@ -48,9 +48,7 @@ def problems(sets: list[str], only: str | None):
 def find_translator() -> list[str] | None:
     for python in PEER_PYTHONS:
         if python.exists():
-            probe = subprocess.run(
-                [str(python), "-c", "import fast_downward.translate"], capture_output=True
-            )
+            probe = subprocess.run([str(python), "-c", "import fast_downward.translate"], capture_output=True)
             if probe.returncode == 0:
                 return [str(python), "-m", "fast_downward.translate"]
     return None
@@ -61,7 +59,9 @@ def run_probplan(domain: Path, problem: Path, timeout: float) -> tuple[float, di
     start = time.perf_counter()
     out = subprocess.run(
         [exe, "ground", str(domain), str(problem), "--json"],
-        capture_output=True, text=True, timeout=timeout,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
     )
     elapsed = time.perf_counter() - start
     if out.returncode != 0:
@@ -74,7 +74,10 @@ def run_translator(cmd: list[str], domain: Path, problem: Path, timeout: float):
         start = time.perf_counter()
         out = subprocess.run(
             [*cmd, str(domain), str(problem), "--sas-file", os.path.join(tmp, "out.sas")],
-            capture_output=True, text=True, timeout=timeout, cwd=tmp,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            cwd=tmp,
         )
         elapsed = time.perf_counter() - start
     ops = re.search(r"Translator operators: (\d+)", out.stdout)
@@ -95,8 +98,10 @@ def main() -> int:
     if translator is None:
         print("fast_downward.translate not installed: reporting probplan alone", file=sys.stderr)
 
-    header = f"{'set':<17}{'domain':<24}{'problem':<28}{'ours s':>8}{'FD s':>8}{'ratio':>7}" \
-             f"{'actions':>9}{'FD ops':>9}{'ops ratio':>10}{'axioms':>8}"
+    header = (
+        f"{'set':<17}{'domain':<24}{'problem':<28}{'ours s':>8}{'FD s':>8}{'ratio':>7}"
+        f"{'actions':>9}{'FD ops':>9}{'ops ratio':>10}{'axioms':>8}"
+    )
     print(header)
     slow_ratios, all_ratios, op_ratios, failures = [], [], [], []
     for set_name, domain_name, domain, problem in problems(args.sets, args.domain):
@@ -131,15 +136,21 @@ def main() -> int:
     if failures:
         print(f"probplan failed on {len(failures)}: {', '.join(failures)}")
     if slow_ratios:
-        print(f"time ratio where FD needs >= 0.5 s: median {statistics.median(slow_ratios):.3f}, "
-              f"max {max(slow_ratios):.3f} over {len(slow_ratios)} problems")
+        print(
+            f"time ratio where FD needs >= 0.5 s: median {statistics.median(slow_ratios):.3f}, "
+            f"max {max(slow_ratios):.3f} over {len(slow_ratios)} problems"
+        )
     if all_ratios:
-        print(f"time ratio over all {len(all_ratios)} problems: median "
-              f"{statistics.median(all_ratios):.3f}, max {max(all_ratios):.3f}")
+        print(
+            f"time ratio over all {len(all_ratios)} problems: median "
+            f"{statistics.median(all_ratios):.3f}, max {max(all_ratios):.3f}"
+        )
     if op_ratios:
         worst = max(op_ratios)
-        print(f"action/operator count ratio: max {worst[0]:.3f} ({worst[1]}), "
-              f"problems above 1.1: {sum(r > 1.1 for r, _ in op_ratios)}")
+        print(
+            f"action/operator count ratio: max {worst[0]:.3f} ({worst[1]}), "
+            f"problems above 1.1: {sum(r > 1.1 for r, _ in op_ratios)}"
+        )
     return 1 if failures else 0
 
 

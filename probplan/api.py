@@ -63,9 +63,7 @@ def load_task(
         for warning in requirement_warnings(domain) if warn else ():
             warn(str(warning))
         with times.stage("ground"):
-            return ground_json_problem(
-                domain, probabilistic, prune_irrelevant=prune_irrelevant
-            ).task
+            return ground_json_problem(domain, probabilistic, prune_irrelevant=prune_irrelevant).task
     with times.stage("parse"):
         domain, problem = load(domain_path, problem_path)
     for warning in requirement_warnings(domain, problem) if warn else ():
@@ -89,4 +87,3 @@ def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable) -> Valida
 
     steps = [parse_plan(step, "<plan>")[0] if isinstance(step, str) else step for step in plan]
     return _validate(domain, problem, steps)
-

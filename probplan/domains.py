@@ -24,7 +24,8 @@ def domains_folder() -> Path:
             return folder
     raise InputError(
         "the project's domains/ folder is missing (looked in "
-        + ", ".join(str(c) for c in _CANDIDATES) + "); reinstall probplan"
+        + ", ".join(str(c) for c in _CANDIDATES)
+        + "); reinstall probplan"
     )
 
 

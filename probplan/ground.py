@@ -139,9 +139,7 @@ def _ground(
     uncertain_ids = [
         atoms.ids[p][a] for p, a in uncertain_keys if a in atoms.ids.get(p, ())
     ]  # they stay atoms of the task even if nothing reads or changes them: a belief has them
-    task = _number(
-        normal, atoms, actions, axioms, goal, certain_init, instantiator.layer, uncertain_ids
-    )
+    task = _number(normal, atoms, actions, axioms, goal, certain_init, instantiator.layer, uncertain_ids)
     clock.lap("prune")
     return task
 
@@ -189,8 +187,14 @@ def _explore(
         trigger_predicate = f"act@{k}"
         by_action = instances.effects[k]
 
-        def on_action(binding, seen=instances.actions[k], adds=adds, by_action=by_action,
-                      conditional=bool(conditional), trigger_predicate=trigger_predicate) -> None:
+        def on_action(
+            binding,
+            seen=instances.actions[k],
+            adds=adds,
+            by_action=by_action,
+            conditional=bool(conditional),
+            trigger_predicate=trigger_predicate,
+        ) -> None:
             if binding in seen:
                 return
             seen[binding] = None
@@ -209,10 +213,16 @@ def _explore(
             effect = schema.effects[j]
             variables = (*schema.variables, *effect.variables)
 
-            def on_effect(binding, j=j, n=n, seen={}, by_action=by_action,  # noqa: B006
-                          predicate=effect.literal.predicate,
-                          substitute=_substituter(effect.literal.args, variables),
-                          is_add=not effect.literal.negated) -> None:
+            def on_effect(
+                binding,
+                j=j,
+                n=n,
+                seen={},  # noqa: B006  (one memo per effect, bound at definition on purpose)
+                by_action=by_action,
+                predicate=effect.literal.predicate,
+                substitute=_substituter(effect.literal.args, variables),
+                is_add=not effect.literal.negated,
+            ) -> None:
                 if binding in seen:
                     return
                 seen[binding] = None
@@ -221,14 +231,16 @@ def _explore(
                     add(predicate, substitute(binding))
 
             for rule in effect.relaxed:
-                exploration.add_rule(
-                    CompiledRule((trigger, *rule.atoms), rule.filters, variables, on_effect)
-                )
+                exploration.add_rule(CompiledRule((trigger, *rule.atoms), rule.filters, variables, on_effect))
 
     for m, axiom in enumerate(normal.axioms):
 
-        def on_axiom(binding, seen=instances.axioms[m], predicate=axiom.head.predicate,
-                     head=_substituter(axiom.head.args, axiom.variables)) -> None:
+        def on_axiom(
+            binding,
+            seen=instances.axioms[m],
+            predicate=axiom.head.predicate,
+            head=_substituter(axiom.head.args, axiom.variables),
+        ) -> None:
             if binding not in seen:
                 seen[binding] = None
                 add(predicate, head(binding))
@@ -284,8 +296,7 @@ def _drop_constants(
     kept_actions = []
     for a in actions:
         if a.conditional or not (
-            constant.isdisjoint(a.pre_pos) and constant.isdisjoint(a.pre_neg)
-            and constant.isdisjoint(a.add)
+            constant.isdisjoint(a.pre_pos) and constant.isdisjoint(a.pre_neg) and constant.isdisjoint(a.add)
         ):
             a = simplified_action(
                 a.name, a.pre_pos, a.pre_neg, a.add, a.delete, a.conditional, a.cost, constant
@@ -436,10 +447,7 @@ def _number(
         for a in actions
     )
     task_axioms = sorted(
-        (
-            Axiom(number[ax.head], ids(ax.body_pos), ids(ax.body_neg), layer.get(ax.head, 0))
-            for ax in axioms
-        ),
+        (Axiom(number[ax.head], ids(ax.body_pos), ids(ax.body_neg), layer.get(ax.head, 0)) for ax in axioms),
         key=lambda ax: ax.layer,
     )
     return Task(

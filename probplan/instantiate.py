@@ -284,9 +284,7 @@ class Instantiator:
         """``binding -> (pos, neg) | None`` for a precondition that is a literal conjunction."""
         pre = schema.precondition
         literals = [pre] if isinstance(pre, nz.Literal) else list(getattr(pre, "parts", ()))
-        if not isinstance(pre, (nz.Literal, nz.Conj)) or not all(
-            isinstance(p, nz.Literal) for p in literals
-        ):
+        if not isinstance(pre, (nz.Literal, nz.Conj)) or not all(isinstance(p, nz.Literal) for p in literals):
             return None
         code = _Code(schema.variables)
         lines = ["def instantiate(b):", "    pos = []", "    neg = []"]
@@ -454,9 +452,9 @@ def simplified_action(
             deleted_somewhere.update(cdel)
         for (cpos, cneg), (cadd, cdel) in conds.items():
             kept_add = [
-                k for k in cadd
-                if k not in adds and k not in known_true
-                and (k not in pos_set or k in deleted_somewhere)
+                k
+                for k in cadd
+                if k not in adds and k not in known_true and (k not in pos_set or k in deleted_somewhere)
             ]
             kept_del = [k for k in cdel if k not in adds and k not in neg_set]
             if kept_add or kept_del:
@@ -464,6 +462,11 @@ def simplified_action(
     if not final_adds and not final_dels and not final_conds:
         return None
     return GroundAction(
-        name, tuple(sorted(pos_set)), tuple(sorted(neg_set)), final_adds, final_dels,
-        final_conds, cost,
+        name,
+        tuple(sorted(pos_set)),
+        tuple(sorted(neg_set)),
+        final_adds,
+        final_dels,
+        final_conds,
+        cost,
     )

@@ -281,11 +281,7 @@ def _schema(action: nz.ActionSchema) -> _Schema:
 
 
 def _fluent_predicates(normal: nz.NormalTask) -> set[str]:
-    return {
-        e.literal.predicate
-        for a in normal.actions
-        for e in a.effects
-    } - set(normal.derived_predicates)
+    return {e.literal.predicate for a in normal.actions for e in a.effects} - set(normal.derived_predicates)
 
 
 def _arities(normal: nz.NormalTask) -> dict[str, int]:

@@ -229,9 +229,7 @@ def nnf(
         conjunctive = isinstance(cond, ast.And) != negated
         return _conj(parts) if conjunctive else _disj(parts)
     if isinstance(cond, ast.Imply):
-        return nnf(
-            ast.Or((ast.Not(cond.antecedent), cond.consequent)), types, renamer, renaming, negated
-        )
+        return nnf(ast.Or((ast.Not(cond.antecedent), cond.consequent)), types, renamer, renaming, negated)
     if isinstance(cond, (ast.Exists, ast.Forall)):
         inner = dict(renaming)
         variables = []
@@ -301,9 +299,7 @@ def lift_existentials(formula: Formula) -> tuple[list[str], list[Literal], Formu
 # --- step 6: relaxation ------------------------------------------------------------------------
 
 
-def relaxed_clauses(
-    formula: Formula, static: frozenset[str], limit: int = RELAXED_DNF_LIMIT
-) -> list[Rule]:
+def relaxed_clauses(formula: Formula, static: frozenset[str], limit: int = RELAXED_DNF_LIMIT) -> list[Rule]:
     """The disjunctive normal form of the positive part of a condition.
 
     Negated fluent atoms and universal quantifiers are dropped (relaxed to true), which
@@ -360,9 +356,11 @@ def normalize(domain: ast.Domain, problem: ast.Problem) -> NormalTask:
     renamer = _Renamer()
     derived = frozenset(d.predicate for d in domain.derived)
     changed = _changed_predicates(domain)
-    static = frozenset(
-        p.name for p in domain.predicates if p.name not in changed and p.name not in derived
-    ) | frozenset(types.facts) | {ast.EQUALITY}
+    static = (
+        frozenset(p.name for p in domain.predicates if p.name not in changed and p.name not in derived)
+        | frozenset(types.facts)
+        | {ast.EQUALITY}
+    )
     has_costs = problem.metric is not None
 
     actions = tuple(_action(a, types, renamer, static, has_costs) for a in domain.actions)
@@ -372,9 +370,7 @@ def normalize(domain: ast.Domain, problem: ast.Problem) -> NormalTask:
     if goal_variables or not _is_literal_conjunction(goal_rest):
         head = Literal(GOAL_PREDICATE, ())
         body = _conj([*goal_types, goal_rest])
-        axioms.append(
-            AxiomSchema(head, tuple(goal_variables), body, tuple(relaxed_clauses(body, static)))
-        )
+        axioms.append(AxiomSchema(head, tuple(goal_variables), body, tuple(relaxed_clauses(body, static))))
         goal = head
         derived |= {GOAL_PREDICATE}
     strata = _stratify(axioms, derived)
@@ -392,8 +388,7 @@ def normalize(domain: ast.Domain, problem: ast.Problem) -> NormalTask:
         derived_predicates=derived,
         strata=strata,
         function_values={
-            (f.function.name, tuple(a.name for a in f.function.args)): f.value
-            for f in problem.numeric_init
+            (f.function.name, tuple(a.name for a in f.function.args)): f.value for f in problem.numeric_init
         },
         has_costs=has_costs,
     )
@@ -494,9 +489,7 @@ def _flatten_effect(
         for p in effect.params:
             inner[p.name] = renamer.fresh(p.name)
             new_vars.append((inner[p.name], types.predicate_for(p.types)))
-        _flatten_effect(
-            effect.effect, types, renamer, inner, static, tuple(new_vars), condition, out, costs
-        )
+        _flatten_effect(effect.effect, types, renamer, inner, static, tuple(new_vars), condition, out, costs)
     elif isinstance(effect, ast.WhenEffect):
         cond = _conj([condition, nnf(effect.condition, types, renamer, renaming)])
         _flatten_effect(effect.effect, types, renamer, renaming, static, variables, cond, out, costs)
@@ -530,9 +523,7 @@ def _flatten_effect(
         )
 
 
-def _axiom(
-    derived: ast.DerivedDef, types: _Types, renamer: _Renamer, static: frozenset[str]
-) -> AxiomSchema:
+def _axiom(derived: ast.DerivedDef, types: _Types, renamer: _Renamer, static: frozenset[str]) -> AxiomSchema:
     renaming, names, typed = _parameters(derived.params, types)
     body = nnf(derived.body, types, renamer, renaming)
     extra, extra_types, body = lift_existentials(body)

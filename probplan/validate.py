@@ -54,8 +54,7 @@ class LiftedWorld:
                     if obj.name not in members:
                         members.append(obj.name)
         self.functions = {
-            (f.function.name, tuple(a.name for a in f.function.args)): f.value
-            for f in problem.numeric_init
+            (f.function.name, tuple(a.name for a in f.function.args)): f.value for f in problem.numeric_init
         }
         self.actions = {a.name: a for a in domain.actions}
         self._members: dict[tuple[str, ...], list[str]] = {}
@@ -96,13 +95,9 @@ class LiftedWorld:
         if isinstance(cond, ast.Or):
             return any(self.holds(c, env, state) for c in cond.args)
         if isinstance(cond, ast.Imply):
-            return not self.holds(cond.antecedent, env, state) or self.holds(
-                cond.consequent, env, state
-            )
+            return not self.holds(cond.antecedent, env, state) or self.holds(cond.consequent, env, state)
         quantify = all if isinstance(cond, ast.Forall) else any
-        return quantify(
-            self.holds(cond.body, inner, state) for inner in self.bindings(cond.params, env)
-        )
+        return quantify(self.holds(cond.body, inner, state) for inner in self.bindings(cond.params, env))
 
     def bindings(self, params: Sequence[ast.TypedName], env: dict[str, str]):
         for values in itertools.product(*(self.members(p.types) for p in params)):
@@ -135,9 +130,7 @@ class LiftedWorld:
                     for definition, envs in self.derived_defs[predicate]:
                         for env in envs:
                             args = tuple(env[p.name] for p in definition.params)
-                            if (predicate, args) not in state and self.holds(
-                                definition.body, env, state
-                            ):
+                            if (predicate, args) not in state and self.holds(definition.body, env, state):
                                 state.add((predicate, args))
                                 changed = True
         return state
@@ -177,7 +170,6 @@ class LiftedWorld:
             return self.functions[key]
         return 0
 
-
     # --- whole steps --------------------------------------------------------------------
 
     def initial(self, problem: ast.Problem) -> set[GroundAtom]:
@@ -211,9 +203,7 @@ class _Invalid(Exception):
     pass
 
 
-def validate(
-    domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep]
-) -> Validation:
+def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep]) -> Validation:
     """Execute ``plan`` from the initial state and check every precondition and the goal."""
     world = LiftedWorld(domain, problem)
     basic = world.initial(problem)

@@ -14,25 +14,44 @@ BENCHMARKS = Path(__file__).parent / "data" / "benchmarks"
 # Fast Downward's translator (fast-downward-translate 26.6) on the same files:
 # its "Translator operators" line, i.e. the operator count after its relevance analysis.
 TRANSLATOR_OPERATORS = {
-    ("assembly", "prob01"): 114, ("assembly", "prob02"): 84,
-    ("blocks", "probBLOCKS-4-1"): 32, ("blocks", "probBLOCKS-5-0"): 50,
-    ("depot", "p01"): 72, ("depot", "p02"): 180,
-    ("elevators-opt08-strips", "p01"): 270, ("elevators-opt08-strips", "p03"): 340,
-    ("freecell", "p01"): 504, ("freecell", "probfreecell-2-1"): 3399,
-    ("gripper", "prob01"): 34, ("gripper", "prob02"): 50,
-    ("logistics00", "probLOGISTICS-4-0"): 54, ("logistics00", "probLOGISTICS-4-1"): 54,
-    ("miconic-fulladl", "f1-0"): 10, ("miconic-fulladl", "f2-0"): 24,
-    ("miconic", "s1-0"): 4, ("miconic", "s2-0"): 16,
-    ("movie", "prob01"): 27, ("movie", "prob02"): 32,
-    ("mprime", "prob01"): 1086, ("mprime", "prob04"): 1332,
-    ("philosophers", "p01-phil2"): 34, ("philosophers", "p02-phil3"): 51,
-    ("psr-small", "p01-s2-n1-l2-f50"): 11, ("psr-small", "p03-s7-n1-l3-f70"): 18,
-    ("rovers", "p01"): 42, ("rovers", "p02"): 31,
-    ("satellite", "p01-pfile1"): 48, ("satellite", "p02-pfile2"): 71,
-    ("schedule", "probschedule-2-0"): 49, ("schedule", "probschedule-2-1"): 49,
-    ("sokoban-opt08-strips", "p02"): 102, ("sokoban-opt08-strips", "p03"): 78,
-    ("transport-opt08-strips", "p01"): 104, ("transport-opt08-strips", "p02"): 312,
-    ("visitall-opt11-strips", "problem02-full"): 8, ("visitall-opt11-strips", "problem02-half"): 8,
+    ("assembly", "prob01"): 114,
+    ("assembly", "prob02"): 84,
+    ("blocks", "probBLOCKS-4-1"): 32,
+    ("blocks", "probBLOCKS-5-0"): 50,
+    ("depot", "p01"): 72,
+    ("depot", "p02"): 180,
+    ("elevators-opt08-strips", "p01"): 270,
+    ("elevators-opt08-strips", "p03"): 340,
+    ("freecell", "p01"): 504,
+    ("freecell", "probfreecell-2-1"): 3399,
+    ("gripper", "prob01"): 34,
+    ("gripper", "prob02"): 50,
+    ("logistics00", "probLOGISTICS-4-0"): 54,
+    ("logistics00", "probLOGISTICS-4-1"): 54,
+    ("miconic-fulladl", "f1-0"): 10,
+    ("miconic-fulladl", "f2-0"): 24,
+    ("miconic", "s1-0"): 4,
+    ("miconic", "s2-0"): 16,
+    ("movie", "prob01"): 27,
+    ("movie", "prob02"): 32,
+    ("mprime", "prob01"): 1086,
+    ("mprime", "prob04"): 1332,
+    ("philosophers", "p01-phil2"): 34,
+    ("philosophers", "p02-phil3"): 51,
+    ("psr-small", "p01-s2-n1-l2-f50"): 11,
+    ("psr-small", "p03-s7-n1-l3-f70"): 18,
+    ("rovers", "p01"): 42,
+    ("rovers", "p02"): 31,
+    ("satellite", "p01-pfile1"): 48,
+    ("satellite", "p02-pfile2"): 71,
+    ("schedule", "probschedule-2-0"): 49,
+    ("schedule", "probschedule-2-1"): 49,
+    ("sokoban-opt08-strips", "p02"): 102,
+    ("sokoban-opt08-strips", "p03"): 78,
+    ("transport-opt08-strips", "p01"): 104,
+    ("transport-opt08-strips", "p02"): 312,
+    ("visitall-opt11-strips", "problem02-full"): 8,
+    ("visitall-opt11-strips", "problem02-half"): 8,
 }
 
 
@@ -76,7 +95,10 @@ def test_the_task_is_the_same_in_a_fresh_interpreter():
     digests = {
         subprocess.run(
             [sys.executable, "-c", script, str(domain_file), str(problem_file)],
-            capture_output=True, text=True, check=True, env={"PYTHONHASHSEED": seed},
+            capture_output=True,
+            text=True,
+            check=True,
+            env={"PYTHONHASHSEED": seed},
         ).stdout
         for seed in ("1", "2")
     }
@@ -91,10 +113,18 @@ BLOCKS = (Path(__file__).parent.parent / "domains" / "blocksworld" / "domain.pdd
 
 
 def test_the_initial_state_goal_and_actions_of_a_small_blocksworld():
-    task = _task(BLOCKS, """(define (problem p) (:domain blocksworld) (:objects a b - block)
-        (:init (ontable a) (ontable b) (clear a) (clear b) (handempty)) (:goal (on a b)))""")
+    task = _task(
+        BLOCKS,
+        """(define (problem p) (:domain blocksworld) (:objects a b - block)
+        (:init (ontable a) (ontable b) (clear a) (clear b) (handempty)) (:goal (on a b)))""",
+    )
     assert {task.atoms[i] for i in task.init} == {
-        "(ontable a)", "(ontable b)", "(clear a)", "(clear b)", "(handempty)"}
+        "(ontable a)",
+        "(ontable b)",
+        "(clear a)",
+        "(clear b)",
+        "(handempty)",
+    }
     assert [task.atoms[i] for i in task.goal_pos] == ["(on a b)"]
     names = {a.name for a in task.actions}
     assert "(stack a b)" in names and "(pick-up b)" in names
@@ -164,8 +194,10 @@ def test_a_fluent_effect_condition_gives_a_conditional_effect():
       (:init) (:goal (lit b1)))"""
     task = _task(domain, problem)
     flip = next(a for a in task.actions if a.name == "(flip)")
-    assert [(tuple(task.atoms[i] for i in c.condition_pos), tuple(task.atoms[i] for i in c.add))
-            for c in flip.conditional] == [(("(open b1)",), ("(lit b1)",))]
+    assert [
+        (tuple(task.atoms[i] for i in c.condition_pos), tuple(task.atoms[i] for i in c.add))
+        for c in flip.conditional
+    ] == [(("(open b1)",), ("(lit b1)",))]
 
 
 def test_universal_preconditions_are_expanded_over_the_objects():
@@ -283,7 +315,10 @@ def test_an_uncertain_atom_nothing_reads_or_changes_stays_in_the_task():
 
 
 def test_a_goal_that_breaks_an_invariant_is_unreachable_at_once():
-    task = _task(BLOCKS, """(define (problem p) (:domain blocksworld) (:objects a e - block)
+    task = _task(
+        BLOCKS,
+        """(define (problem p) (:domain blocksworld) (:objects a e - block)
         (:init (ontable a) (ontable e) (clear a) (clear e) (handempty))
-        (:goal (and (on e a) (clear a))))""")
+        (:goal (and (on e a) (clear a))))""",
+    )
     assert task.actions == () and not task.is_goal(task.initial_state())

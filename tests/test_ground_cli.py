@@ -29,7 +29,8 @@ def test_list_shows_the_ground_actions(capsys):
 def test_a_missing_file_is_an_input_error_without_traceback():
     result = subprocess.run(
         [sys.executable, "-m", "probplan.cli", "ground", "nope.pddl", "nope.pddl"],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert result.returncode == 31
     assert "nope.pddl" in result.stderr and "Traceback" not in result.stderr

@@ -33,12 +33,14 @@ def _strips_instances(domain: ast.Domain, world: LiftedWorld):
 
         conjuncts = list(_flatten(action.precondition, ast.And, "args"))
         effects = list(_flatten(action.effect, ast.AndEffect, "effects"))
-        result.append((
-            "(" + " ".join((name, *args)) + ")",
-            {ground_atom(c) for c in conjuncts},
-            {ground_atom(e.atom) for e in effects if isinstance(e, ast.AddEffect)},
-            {ground_atom(e.atom) for e in effects if isinstance(e, ast.DeleteEffect)},
-        ))
+        result.append(
+            (
+                "(" + " ".join((name, *args)) + ")",
+                {ground_atom(c) for c in conjuncts},
+                {ground_atom(e.atom) for e in effects if isinstance(e, ast.AddEffect)},
+                {ground_atom(e.atom) for e in effects if isinstance(e, ast.DeleteEffect)},
+            )
+        )
     return result
 
 
@@ -66,8 +68,7 @@ def test_strips_actions_lie_between_the_really_applicable_and_the_relaxed_reacha
             if pre <= reached and not add <= reached:
                 reached |= add
                 changed = True
-    relaxed = {name for name, pre, add, delete in instances
-               if pre <= reached and (add - pre or delete - add)}
+    relaxed = {name for name, pre, add, delete in instances if pre <= reached and (add - pre or delete - add)}
 
     # exact reachability: every action applicable in some reachable state that changes it
     # (up to MAX_STATES states: a subset of the reachable ones still bounds from below)
@@ -109,8 +110,7 @@ def test_random_walks_agree_with_the_lifted_semantics(task, seed):
 
     lifted = world.initial(problem)
     state = compiled.initial_state()
-    assert _project(lifted, compiled) == frozenset(
-        compiled.atoms[i] for i in state if i < compiled.num_basic)
+    assert _project(lifted, compiled) == frozenset(compiled.atoms[i] for i in state if i < compiled.num_basic)
     for _ in range(8 if instances else 0):
         name, args = rng.choice(instances)
         text = "(" + " ".join((name, *args)) + ")"

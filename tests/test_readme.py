@@ -22,7 +22,9 @@ def test_readme_python_example_runs(code, monkeypatch, capsys):
 
 
 def test_the_readme_starts_with_the_install_and_test_commands():
-    lines = [l.strip() for l in (ROOT / "README.md").read_text().splitlines() if l.startswith("    ")]
+    lines = [
+        line.strip() for line in (ROOT / "README.md").read_text().splitlines() if line.startswith("    ")
+    ]
     assert lines[0].startswith("python3 -m venv .venv") and "pip install -e '.[all]'" in lines[0]
     assert lines[1] == ".venv/bin/python -m pytest"
     ci = (ROOT / ".ci" / "run").read_text()

@@ -14,8 +14,7 @@ DOMAINS = Path(__file__).parent.parent / "domains"
 BENCHMARKS = Path(__file__).parent / "data" / "benchmarks"
 BLOCKS = DOMAINS / "blocksworld" / "domain.pddl"
 STACK3 = DOMAINS / "blocksworld" / "stack-3.pddl"
-STACK3_PLAN = ["(unstack c a)", "(put-down c)", "(pick-up b)", "(stack b c)",
-               "(pick-up a)", "(stack a b)"]
+STACK3_PLAN = ["(unstack c a)", "(put-down c)", "(pick-up b)", "(stack b c)", "(pick-up a)", "(stack a b)"]
 
 
 def test_a_valid_plan_with_its_length_as_cost():
@@ -35,11 +34,14 @@ def test_a_plan_that_misses_the_goal_says_which_part():
     assert not result.valid and "goal (on a b) does not hold" in result.reason
 
 
-@pytest.mark.parametrize("plan,message", [
-    (["(fly a)"], "no action named 'fly'"),
-    (["(pick-up a b)"], "'pick-up' takes 1 arguments, the plan gives 2"),
-    (["(pick-up z)"], "argument ?x = 'z' is not an object of type block"),
-])
+@pytest.mark.parametrize(
+    "plan,message",
+    [
+        (["(fly a)"], "no action named 'fly'"),
+        (["(pick-up a b)"], "'pick-up' takes 1 arguments, the plan gives 2"),
+        (["(pick-up z)"], "argument ?x = 'z' is not an object of type block"),
+    ],
+)
 def test_malformed_steps_are_invalid_with_a_reason(plan, message):
     result = api.validate(*api.load(BLOCKS, STACK3), plan)
     assert not result.valid and message in result.reason

@@ -21,9 +21,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("domain", help="the domain file (.pddl)")
     parser.add_argument("problem", help="the problem file (.pddl, or a probabilistic .json)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument(
-        "--list", action="store_true", help="also print the ground atoms, actions and axioms"
-    )
+    parser.add_argument("--list", action="store_true", help="also print the ground atoms, actions and axioms")
     parser.add_argument("--quiet", action="store_true", help="no warnings on stderr")
     parser.add_argument(
         "--keep-irrelevant",

@@ -11,9 +11,10 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from probplan.outcome import SearchResult, Status
 from probplan.task import Task
@@ -75,8 +76,7 @@ def emit(
         if not quiet:
             stats = ", ".join(f"{k} {v:.3f}s" for k, v in times.seconds.items())
             print(
-                f"; {result.status.value}: expanded {result.expanded}, "
-                f"generated {result.generated}; {stats}",
+                f"; {result.status.value}: expanded {result.expanded}, generated {result.generated}; {stats}",
                 file=sys.stderr,
             )
     return result.status.exit_code

@@ -24,8 +24,17 @@ def run(args: argparse.Namespace) -> int:
     plan = api.load_plan(args.plan)
     result = api.validate(domain, problem, plan)
     if args.json:
-        print(json.dumps({"valid": result.valid, "cost": result.cost, "steps": result.steps,
-                          "reason": result.reason, "failed_step": result.failed_step}))
+        print(
+            json.dumps(
+                {
+                    "valid": result.valid,
+                    "cost": result.cost,
+                    "steps": result.steps,
+                    "reason": result.reason,
+                    "failed_step": result.failed_step,
+                }
+            )
+        )
     elif result.valid:
         print(f"plan valid: {result.steps} steps, cost {result.cost}")
     else:

@@ -184,8 +184,7 @@ def _unique(definitions: Iterable, what: str, owner: str = "") -> dict:
     for item in definitions:
         if item.name in index:
             raise InputError(
-                f"duplicate {what} {item.name!r}{owner}: already declared"
-                f"{_where(index[item.name].location)}",
+                f"duplicate {what} {item.name!r}{owner}: already declared{_where(index[item.name].location)}",
                 item.location,
             )
         index[item.name] = item
@@ -210,8 +209,7 @@ class _Names:
         else:
             what, expected = "constant", "a constant of (:constants ...) or a parameter (?name)"
         return InputError(
-            f"undefined {what} {term.name!r}{_suggestion(term.name, self.types)}: "
-            f"expected {expected}",
+            f"undefined {what} {term.name!r}{_suggestion(term.name, self.types)}: expected {expected}",
             term.location,
         )
 
@@ -247,9 +245,7 @@ class _DomainContext:
         self.constants: dict[str, TypedName] = _unique(domain.constants, "constant")
         for constant in domain.constants:
             self.types.require(constant)
-        self.constant_types = {
-            name: self.types.closure(c.types) for name, c in self.constants.items()
-        }
+        self.constant_types = {name: self.types.closure(c.types) for name, c in self.constants.items()}
         self.names = _Names(self.constant_types, in_problem=False)
         self.predicates: dict[str, _Signature] = {}
         for predicate in _unique(domain.predicates, "predicate").values():
@@ -359,9 +355,7 @@ class _DomainContext:
             if types is not None and allowed is not None and types.isdisjoint(allowed):
                 raise _type_mismatch(arg, types, signature, index, what)
 
-    def _check_term(
-        self, term: Variable | Constant, scope: _Scope, objects: _Names
-    ) -> frozenset[str] | None:
+    def _check_term(self, term: Variable | Constant, scope: _Scope, objects: _Names) -> frozenset[str] | None:
         """The types of a constant (None for a variable: its type is not checked)."""
         if type(term) is Variable:
             scope.require(term)
@@ -422,9 +416,7 @@ class _DomainContext:
         self._check_arguments(term.args, signature, term.location, scope, objects, "function")
 
 
-def _wrong_arity(
-    signature: _Signature, count: int, location: SourceLocation | None, what: str
-) -> InputError:
+def _wrong_arity(signature: _Signature, count: int, location: SourceLocation | None, what: str) -> InputError:
     return InputError(
         f"wrong number of arguments for {what} {signature.name!r}: expected "
         f"{signature.arity} as declared, {signature.describe()}, got {count}",
@@ -538,8 +530,7 @@ class _ProblemContext:
     def _init_atom_error(self, atom: Atom, signature: _Signature | None) -> InputError:
         if atom.predicate == EQUALITY:
             return InputError(
-                "equality is not a fact of the initial state: expected an atom of a declared "
-                "predicate",
+                "equality is not a fact of the initial state: expected an atom of a declared predicate",
                 atom.location,
             )
         if signature is None:
@@ -557,8 +548,7 @@ def _require_ground(args: Iterable, where: str) -> None:
     for arg in args:
         if type(arg) is Variable:
             raise InputError(
-                f"variable {arg.name!r} in {where}: expected an object name (the initial "
-                "state is ground)",
+                f"variable {arg.name!r} in {where}: expected an object name (the initial state is ground)",
                 arg.location,
             )
 
@@ -639,9 +629,7 @@ class RequirementWarning:
         return f"{where}warning: {self.message}"
 
 
-def requirement_warnings(
-    domain: Domain, problem: Problem | None = None
-) -> tuple[RequirementWarning, ...]:
+def requirement_warnings(domain: Domain, problem: Problem | None = None) -> tuple[RequirementWarning, ...]:
     """Unknown flags, features used without their flag (first use of each), and types used
     as parents in ``(:types ...)`` without being declared themselves."""
     warnings: list[RequirementWarning] = []
@@ -655,11 +643,13 @@ def requirement_warnings(
                     if index < len(typedef.parent_locations)
                     else typedef.location
                 )
-                warnings.append(RequirementWarning(
-                    f"type {parent!r} is only used as a parent; taken as a type below 'object'"
-                    f"{_suggestion(parent, declared_types - {parent})}",
-                    where,
-                ))
+                warnings.append(
+                    RequirementWarning(
+                        f"type {parent!r} is only used as a parent; taken as a type below 'object'"
+                        f"{_suggestion(parent, declared_types - {parent})}",
+                        where,
+                    )
+                )
     declared: set[str] = set()
     flags = list(_flags(domain.requirements, domain.requirement_locations))
     if problem is not None:
@@ -683,9 +673,7 @@ def requirement_warnings(
     for flag, feature, location in _features(domain, problem):
         if flag not in declared and flag not in reported:
             reported.add(flag)
-            warnings.append(
-                RequirementWarning(f"uses {feature} without declaring {flag}", location)
-            )
+            warnings.append(RequirementWarning(f"uses {feature} without declaring {flag}", location))
     return tuple(warnings)
 
 
@@ -705,9 +693,7 @@ def _flags(
     return [(flag, locations[i] if i < len(locations) else None) for i, flag in enumerate(flags)]
 
 
-def _features(
-    domain: Domain, problem: Problem | None
-) -> Iterator[tuple[str, str, SourceLocation | None]]:
+def _features(domain: Domain, problem: Problem | None) -> Iterator[tuple[str, str, SourceLocation | None]]:
     """(flag, feature, where) for each use of a feature that needs a requirement flag."""
     if domain.types:
         yield ":typing", "types", domain.types[0].location

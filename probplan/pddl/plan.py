@@ -89,7 +89,5 @@ def _parse_line(line: str, number: int, file: str) -> PlanStep | None:
     if duration:
         position = _SPACE.match(line, duration.end()).end()  # type: ignore[union-attr]
     if position < len(line) and line[position] != ";":
-        raise error(
-            position, f"expected the end of the line after the step, found {found(position)}"
-        )
+        raise error(position, f"expected the end of the line after the step, found {found(position)}")
     return PlanStep(name[0].lower(), tuple(args), SourceLocation(file, number, start + 1))

@@ -8,7 +8,9 @@ the PATH), the median over ``--repeat`` runs taken alternately so machine noise 
 alike; our ground action count against the translator's operator count (after its
 relevance analysis, "Translator operators"), and the ratios.  The summary gives the median
 time ratio where the translator needs at least 0.5 s, the worst ratio, and the largest
-operator-count ratio.
+operator-count ratio.  Beside the wall times, the CPU seconds (user + system) of each child
+process: on a shared, loaded machine wall time doubles when another job takes the core,
+and which problems need "at least 0.5 s" shifts with it; CPU time does not.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -54,37 +57,36 @@ def find_translator() -> list[str] | None:
     return None
 
 
-def run_probplan(domain: Path, problem: Path, timeout: float) -> tuple[float, dict | None]:
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(cmd: list[str], timeout: float, cwd: str | None = None):
+    """(wall seconds, CPU seconds of the child, completed process)."""
+    cpu, start = _children_cpu(), time.perf_counter()
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd)
+    return time.perf_counter() - start, _children_cpu() - cpu, out
+
+
+def run_probplan(domain: Path, problem: Path, timeout: float) -> tuple[float, float, dict | None]:
     exe = shutil.which("probplan") or str(Path(sys.prefix) / "bin" / "probplan")
-    start = time.perf_counter()
-    out = subprocess.run(
-        [exe, "ground", str(domain), str(problem), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
-    elapsed = time.perf_counter() - start
+    wall, cpu, out = timed([exe, "ground", str(domain), str(problem), "--json"], timeout)
     if out.returncode != 0:
-        return elapsed, None
-    return elapsed, json.loads(out.stdout)
+        return wall, cpu, None
+    return wall, cpu, json.loads(out.stdout)
 
 
 def run_translator(cmd: list[str], domain: Path, problem: Path, timeout: float):
     with tempfile.TemporaryDirectory() as tmp:
-        start = time.perf_counter()
-        out = subprocess.run(
-            [*cmd, str(domain), str(problem), "--sas-file", os.path.join(tmp, "out.sas")],
-            capture_output=True,
-            text=True,
-            timeout=timeout,
-            cwd=tmp,
+        wall, cpu, out = timed(
+            [*cmd, str(domain), str(problem), "--sas-file", os.path.join(tmp, "out.sas")], timeout, tmp
         )
-        elapsed = time.perf_counter() - start
     ops = re.search(r"Translator operators: (\d+)", out.stdout)
     axioms = re.search(r"Translator axioms: (\d+)", out.stdout)
     if out.returncode != 0 or ops is None:
-        return elapsed, None
-    return elapsed, {"operators": int(ops.group(1)), "axioms": int(axioms.group(1)) if axioms else 0}
+        return wall, cpu, None
+    return wall, cpu, {"operators": int(ops.group(1)), "axioms": int(axioms.group(1)) if axioms else 0}
 
 
 def main() -> int:
@@ -101,18 +103,22 @@ def main() -> int:
     header = (
         f"{'set':<17}{'domain':<24}{'problem':<28}{'ours s':>8}{'FD s':>8}{'ratio':>7}"
         f"{'actions':>9}{'FD ops':>9}{'ops ratio':>10}{'axioms':>8}"
+        f"{'ours cpu':>10}{'FD cpu':>8}{'ratio':>7}"
     )
     print(header)
     slow_ratios, all_ratios, op_ratios, failures = [], [], [], []
+    slow_cpu_ratios = []
     for set_name, domain_name, domain, problem in problems(args.sets, args.domain):
-        ours_times, fd_times = [], []
+        ours_times, fd_times, ours_cpus, fd_cpus = [], [], [], []
         ours = fd = None
         for _ in range(args.repeat):
-            t, ours = run_probplan(domain, problem, args.timeout)
+            t, cpu, ours = run_probplan(domain, problem, args.timeout)
             ours_times.append(t)
+            ours_cpus.append(cpu)
             if translator:
-                t, fd = run_translator(translator, domain, problem, args.timeout)
+                t, cpu, fd = run_translator(translator, domain, problem, args.timeout)
                 fd_times.append(t)
+                fd_cpus.append(cpu)
         ours_t = statistics.median(ours_times)
         line = f"{set_name:<17}{domain_name:<24}{problem.stem[:27]:<28}{ours_t:>8.3f}"
         if ours is None:
@@ -130,7 +136,14 @@ def main() -> int:
             line += f"{fd_t:>8.3f}{ratio:>7.2f}{ours['actions']:>9}{fd['operators']:>9}{op_ratio:>10.3f}"
         else:
             line += f"{'-':>8}{'-':>7}{ours['actions']:>9}{'-':>9}{'-':>10}"
-        print(line + f"{ours['axioms']:>8}", flush=True)
+        line += f"{ours['axioms']:>8}{statistics.median(ours_cpus):>10.3f}"
+        if fd is not None:
+            fd_cpu = statistics.median(fd_cpus)
+            cpu_ratio = statistics.median(ours_cpus) / fd_cpu
+            if fd_cpu >= 0.5:
+                slow_cpu_ratios.append(cpu_ratio)
+            line += f"{fd_cpu:>8.3f}{cpu_ratio:>7.2f}"
+        print(line, flush=True)
 
     print()
     if failures:
@@ -139,6 +152,12 @@ def main() -> int:
         print(
             f"time ratio where FD needs >= 0.5 s: median {statistics.median(slow_ratios):.3f}, "
             f"max {max(slow_ratios):.3f} over {len(slow_ratios)} problems"
+        )
+    if slow_cpu_ratios:
+        print(
+            f"CPU time ratio where FD needs >= 0.5 s of CPU: "
+            f"median {statistics.median(slow_cpu_ratios):.3f}, "
+            f"max {max(slow_cpu_ratios):.3f} over {len(slow_cpu_ratios)} problems"
         )
     if all_ratios:
         print(

@@ -69,6 +69,7 @@ def _probplan_command() -> list[str]:
 CONFIGS: dict[str, tuple[str, list[str]]] = {
     "gbfs-hff": ("probplan", ["--search", "gbfs", "--heuristic", "hff"]),
     "gbfs-hff-nopref": ("probplan", ["--search", "gbfs", "--heuristic", "hff", "--no-preferred"]),
+    "lazy-gbfs-hff": ("probplan", ["--search", "lazy-gbfs", "--heuristic", "hff"]),
     "bfs": ("probplan", ["--search", "bfs"]),
     "astar-blind": ("probplan", ["--search", "astar", "--heuristic", "blind"]),
     "astar-lmcut": ("probplan", ["--search", "astar", "--heuristic", "lmcut"]),

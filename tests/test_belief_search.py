@@ -238,6 +238,22 @@ def test_plain_output_is_the_plan_and_the_cost_line(capsys, tmp_path):
 def test_classical_options_are_refused_for_the_belief_planner(capsys):
     code = main(["solve", str(BLOCKS / "domain.pddl"), str(FIGURE_3A), "--heuristic", "hff"])
     assert code == EXIT_INPUT_ERROR and "--discretize" in capsys.readouterr().err
+    code = main(["solve", str(BLOCKS / "domain.pddl"), str(FIGURE_3A), "--search", "lazy-gbfs"])
+    assert code == EXIT_INPUT_ERROR and "no search lazy-gbfs" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "solve",
+                str(BLOCKS / "domain.pddl"),
+                str(FIGURE_3A),
+                "--search",
+                "lazy-gbfs",
+                "--discretize",
+                "0.5",
+            ]
+        )
+        == 0
+    )
 
 
 @pytest.mark.parametrize(

@@ -52,7 +52,7 @@ def test_optimal_searches_find_the_cheapest_plan(task, config):
 
 
 @SETTINGS
-@given(tasks(), st.sampled_from(HEURISTICS), st.sampled_from(["gbfs", "wastar", "astar"]))
+@given(tasks(), st.sampled_from(HEURISTICS), st.sampled_from(["gbfs", "lazy-gbfs", "wastar", "astar"]))
 def test_every_heuristic_search_finds_a_plan_or_proves_there_is_none(task, heuristic, search):
     result = plan(task, search, heuristic)
     if shortest_length(task) is None:
@@ -72,7 +72,18 @@ def test_weighted_astar_is_within_its_weight_of_optimal(task, weight, heuristic)
 
 
 @SETTINGS
-@given(tasks(), st.sampled_from([("gbfs", "hff", True), ("gbfs", "hff", False), ("wastar", "hff", True)]))
+@given(
+    tasks(),
+    st.sampled_from(
+        [
+            ("gbfs", "hff", True),
+            ("gbfs", "hff", False),
+            ("lazy-gbfs", "hff", True),
+            ("lazy-gbfs", "hff", False),
+            ("wastar", "hff", True),
+        ]
+    ),
+)
 def test_preferred_operators_keep_search_complete(task, config):
     search, heuristic, preferred = config
     result = plan(task, search, heuristic, preferred=preferred)

@@ -75,7 +75,8 @@ def test_plans_are_valid_and_optimal_where_promised(pddl_task):
     optimum = lifted_optimum(domain, problem)
     assume(optimum != "cut")
     task = ground(domain, problem)
-    for search, heuristic in [("bfs", None), ("astar", "lmcut"), ("gbfs", "hff"), ("astar", "hmax")]:
+    configs = [("bfs", None), ("astar", "lmcut"), ("gbfs", "hff"), ("lazy-gbfs", "hff"), ("astar", "hmax")]
+    for search, heuristic in configs:
         result = plan(task, search, heuristic)
         if optimum is None:
             assert result.status is Status.UNSOLVABLE, (search, heuristic)

@@ -84,7 +84,7 @@ def test_general_cost_plans_say_so(capsys):
 
 
 OPTIMAL = [("ucs", None), ("astar", "lmcut"), ("astar", "hmax")]
-SATISFICING = [("gbfs", "hff"), ("gbfs", "goalcount"), ("wastar", "hadd")]
+SATISFICING = [("gbfs", "hff"), ("lazy-gbfs", "hff"), ("gbfs", "goalcount"), ("wastar", "hadd")]
 EVERY = [("bfs", None), *OPTIMAL, *SATISFICING]
 # one small problem per feature family: STRIPS, typing, negative preconditions and equality,
 # ADL (conditional effects, quantifiers), derived predicates, action costs; optimal searches
@@ -96,7 +96,11 @@ FAMILIES = [
     ("philosophers", "p01-phil2", EVERY),
     ("psr-small", "p01-s2-n1-l2-f50", EVERY),
     ("mprime", "prob01", SATISFICING),
-    ("assembly", "prob01", [("gbfs", "hff"), ("wastar", "hadd")]),  # one goal: goalcount is blind
+    (
+        "assembly",
+        "prob01",
+        [("gbfs", "hff"), ("lazy-gbfs", "hff"), ("wastar", "hadd")],
+    ),  # goalcount: one goal
     ("elevators-opt08-strips", "p01", SATISFICING),
 ]
 

@@ -17,7 +17,7 @@ import dataclasses
 import sys
 from typing import TYPE_CHECKING, Any
 
-from probplan.belief.options import DEFAULT_ALGORITHM, DISTANCE_NAMES, BeliefSearchOptions
+from probplan.belief.options import ALGORITHMS, DEFAULT_ALGORITHM, DISTANCE_NAMES, BeliefSearchOptions
 from probplan.errors import InputError
 
 if TYPE_CHECKING:  # the planner is imported when it runs: `probplan solve x.pddl` never pays
@@ -159,6 +159,11 @@ def _options(args: argparse.Namespace) -> BeliefSearchOptions:
                 "distance to the goal distribution (--distance), or plan classically with "
                 "--discretize"
             )
+    if args.search is not None and args.search not in ALGORITHMS:
+        raise InputError(
+            f"the belief planner has no search {args.search}; it offers {', '.join(ALGORITHMS)} "
+            "(or plan classically with --discretize)"
+        )
     return BeliefSearchOptions(
         algorithm=args.search or DEFAULT_ALGORITHM,
         distance=args.distance,

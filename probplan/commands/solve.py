@@ -64,7 +64,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--heuristic",
         choices=HEURISTICS,
-        help="the heuristic (default: hff for gbfs and wastar, lmcut for astar; bfs and ucs take none)",
+        help="the heuristic (default: hff for gbfs, lazy-gbfs and wastar, lmcut for astar; "
+        "bfs and ucs take none)",
     )
     parser.add_argument(
         "--weight",
@@ -74,13 +75,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--preferred",
         action=argparse.BooleanOptionalAction,
-        help="use hff's preferred operators (default: on for gbfs with hff)",
+        help="use hff's preferred operators (default: on for gbfs and lazy-gbfs with hff)",
     )
     parser.add_argument(
         "--heuristic-costs",
         choices=HEURISTIC_COSTS,
         help="what the heuristic counts: the actions' costs, or 1 per action "
-        "(default: unit for gbfs, task for the others)",
+        "(default: unit for gbfs and lazy-gbfs, task for the others)",
     )
     parser.add_argument("--time-limit", type=_positive(float), metavar="SECONDS")
     parser.add_argument("--memory-limit", type=_positive(int), metavar="MB")

@@ -1,11 +1,12 @@
 """Discrete search on a compiled Task: ``plan(task, search, heuristic, limits)``.
 
 Searches: ``bfs`` (fewest actions), ``ucs`` (cheapest), ``gbfs`` (greedy best-first),
-``astar``, ``wastar`` (weighted A*).  Heuristics: ``blind``, ``goalcount``, ``hmax``,
-``hadd``, ``hff`` (with preferred operators for greedy search), ``lmcut``.  Every
-combination handles negative preconditions, conditional effects, axioms and action costs;
-``bfs`` and ``ucs`` take no heuristic (``blind`` is accepted: it is what they do).  See
-docs/search.md for what each minimises and why the defaults are what they are.
+``lazy-gbfs`` (greedy, evaluating states when expanded), ``astar``, ``wastar`` (weighted
+A*).  Heuristics: ``blind``, ``goalcount``, ``hmax``, ``hadd``, ``hff`` (with preferred
+operators for greedy search), ``lmcut``.  Every combination handles negative
+preconditions, conditional effects, axioms and action costs; ``bfs`` and ``ucs`` take no
+heuristic (``blind`` is accepted: it is what they do).  See docs/search.md for what each
+minimises and why the defaults are what they are.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from probplan.outcome import Limits, SearchResult, Status
 from probplan.search.best_first import best_first_search, ordering
 from probplan.search.bfs import breadth_first_search
 from probplan.search.heuristics import HEURISTICS, make_heuristic
+from probplan.search.lazy import lazy_greedy_search
 from probplan.search.monitor import Monitor, OutOfTime
 from probplan.search.successors import SuccessorGenerator
 from probplan.task import Task
@@ -32,14 +34,15 @@ __all__ = [
     "default_heuristic",
 ]
 
-SEARCHES = ("bfs", "ucs", "gbfs", "astar", "wastar")
+SEARCHES = ("bfs", "ucs", "gbfs", "lazy-gbfs", "astar", "wastar")
 HEURISTIC_COSTS = ("task", "unit")
 DEFAULT_SEARCH = "gbfs"
 DEFAULT_HEURISTIC = "hff"
 DEFAULT_WEIGHT = 2.0
 _BLIND_SEARCHES = ("bfs", "ucs")
 _CHEAP_HEURISTICS = ("blind", "goalcount")  # limits are checked every 64 expansions, not each
-_HEURISTIC_OF = {"gbfs": "hff", "wastar": "hff", "astar": "lmcut"}
+_GREEDY_SEARCHES = ("gbfs", "lazy-gbfs")
+_HEURISTIC_OF = {"gbfs": "hff", "lazy-gbfs": "hff", "wastar": "hff", "astar": "lmcut"}
 _RESERVE_BYTES = 16 << 20  # freed on MemoryError, so that reporting it has room
 
 
@@ -83,7 +86,7 @@ def plan(
     if preferred and heuristic != "hff":
         raise UnsupportedFeature(f"preferred operators need hff, not {heuristic}")
     if heuristic_costs is None:
-        heuristic_costs = "unit" if search == "gbfs" else "task"
+        heuristic_costs = "unit" if search in _GREEDY_SEARCHES else "task"
     elif heuristic_costs not in HEURISTIC_COSTS:
         raise InputError(f"heuristic costs are 'task' or 'unit', not {heuristic_costs!r}")
     if search == "wastar" and not weight >= 1:
@@ -99,13 +102,19 @@ def plan(
             if heuristic
             else None
         )
+        use_preferred = heuristic == "hff" and search in _GREEDY_SEARCHES if preferred is None else preferred
+        check_every = 64 if heuristic in (None, *_CHEAP_HEURISTICS) else 1
+        if search == "lazy-gbfs":
+            return lazy_greedy_search(
+                model, evaluator, monitor, use_preferred=use_preferred, check_every=check_every
+            )
         return best_first_search(
             model,
             evaluator,
             ordering(search, weight),
             monitor,
-            use_preferred=heuristic == "hff" and search == "gbfs" if preferred is None else preferred,
-            check_every=64 if heuristic in (None, *_CHEAP_HEURISTICS) else 1,
+            use_preferred=use_preferred,
+            check_every=check_every,
         )
     except OutOfTime:
         status = Status.TIMEOUT

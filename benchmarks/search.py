@@ -241,7 +241,7 @@ def validate_ours(domain: Path, problem: Path, plan: list[str]) -> bool:
 
 
 def validate_pyval(domain: Path, problem: Path, plan: list[str]) -> bool | None:
-    """pyval's verdict; None when it needs more than PYVAL_SECONDS."""
+    """pyval's verdict; None when it needs more than PYVAL_SECONDS or cannot parse the input."""
     with tempfile.TemporaryDirectory() as tmp:
         plan_file = Path(tmp) / "plan"
         plan_file.write_text("\n".join(plan) + "\n")
@@ -251,9 +251,14 @@ def validate_pyval(domain: Path, problem: Path, plan: list[str]) -> bool | None:
         except subprocess.TimeoutExpired:
             return None
     try:
-        return json.loads(out.stdout).get("status") == "VALID"
+        status = json.loads(out.stdout).get("status")
     except json.JSONDecodeError:
         return False
+    if status == "SYNTAX_ERROR":
+        # pyval cannot read the domain (logistics00 declares (in ?obj ?obj), with a repeated
+        # parameter name): no verdict on the plan
+        return None
+    return status == "VALID"
 
 
 def check_plans_mode(args: argparse.Namespace) -> int:
@@ -371,9 +376,12 @@ def summarize(results: list[Run], configs: list[str], sets: list[str]) -> None:
 
     unchecked = [r for r in results if r.status == "solved" and r.valid_pyval is None]
     if unchecked:
+        per_domain: dict[str, int] = {}
+        for run in unchecked:
+            per_domain[run.domain] = per_domain.get(run.domain, 0) + 1
         print(
-            f"\nplans pyval did not check (not installed, or over {PYVAL_SECONDS} s): "
-            + ", ".join(f"{r.config} {r.domain}/{r.problem}" for r in unchecked)
+            f"\nplans pyval did not check (not installed, over {PYVAL_SECONDS} s, or input it cannot "
+            f"parse): {len(unchecked)}; " + ", ".join(f"{d} {n}" for d, n in sorted(per_domain.items()))
         )
     invalid = [r for r in results if r.status == "solved" and not solved(r)]
     print(

@@ -36,7 +36,7 @@ __all__ = [
 
 SEARCHES = ("bfs", "ucs", "gbfs", "lazy-gbfs", "astar", "wastar")
 HEURISTIC_COSTS = ("task", "unit")
-DEFAULT_SEARCH = "gbfs"
+DEFAULT_SEARCH = "lazy-gbfs"
 DEFAULT_HEURISTIC = "hff"
 DEFAULT_WEIGHT = 2.0
 _BLIND_SEARCHES = ("bfs", "ucs")

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import random
+import time
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from task_strategies import tasks, to_bits, transitions
@@ -12,6 +15,7 @@ from probplan.search.successors import (
     _compiled_walk,
     _data_walk,
     build_tree,
+    compile_applicable,
 )
 
 
@@ -58,3 +62,22 @@ def test_compiled_and_data_walks_of_the_tree_agree(preconditions, state):
     ]
     assert sorted(_compiled_walk(tree)(state)) == expected
     assert sorted(_data_walk(tree)(state)) == expected
+
+
+def test_a_large_tree_is_walked_as_data_and_built_at_once():
+    """compile() of a big generated tree takes minutes and ignores the time limit's signal."""
+    rng = random.Random(0)
+    preconditions = [
+        [(atom, True) for atom in rng.sample(range(1200), 3)] + [(rng.randrange(1200), False)]
+        for _ in range(30_000)
+    ]
+    start = time.process_time()
+    applicable = compile_applicable(preconditions)
+    assert time.process_time() - start < 5
+    state = sum(1 << atom for atom in rng.sample(range(1200), 900))
+    expected = [
+        op
+        for op, lits in enumerate(preconditions)
+        if all(bool(state >> atom & 1) is value for atom, value in lits)
+    ]
+    assert sorted(applicable(state)) == expected

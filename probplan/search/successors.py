@@ -26,7 +26,12 @@ from probplan.task import Task
 Literal = tuple[int, bool]  # (atom, required truth value)
 
 _MAX_COMPILED_DEPTH = 80  # CPython refuses more than 100 levels of indentation
-_MAX_COMPILED_LINES = 400_000  # beyond this, compiling costs more than the walk loses
+# CPython's compile() grows faster than linearly with the generated source and cannot be
+# interrupted by the time limit's signal: 0.04 s for depot p10's 937 nodes, 0.8-1.1 s for
+# the 6200-6400 of depot p20 and zenotravel p20, 6 s for recharging-robots p01's 18892,
+# 68 s for transport-sat08 p10's 33341.  Larger trees are walked as data (about half the
+# speed of the compiled walk, built in milliseconds).
+_MAX_COMPILED_NODES = 4_000
 _SWITCH_MIN = 8  # positive children from which a node becomes a switch
 
 
@@ -148,7 +153,7 @@ def compile_applicable(preconditions: Sequence[Sequence[Literal]]) -> Callable[[
         sys.setrecursionlimit(longest + 100)
     root = build_tree(preconditions)
     depth, nodes = _tree_shape(root)
-    if depth <= _MAX_COMPILED_DEPTH and 2 * nodes <= _MAX_COMPILED_LINES:
+    if depth <= _MAX_COMPILED_DEPTH and nodes <= _MAX_COMPILED_NODES:
         return _compiled_walk(root)
     return _data_walk(root)
 

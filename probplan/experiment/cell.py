@@ -134,18 +134,16 @@ def _train(config: ExperimentConfig, store: Store, training: Any, size: int, see
             )
             path.parent.mkdir(parents=True, exist_ok=True)
             grounder.save(path)
-            store.write_json(
-                store.timing(size, seed, "sgn-training"),
-                {
-                    "what": "sgn-training",
-                    "size": size,
-                    "seed": seed,
-                    "cpu_seconds": time.process_time() - cpu,
-                    "seconds": time.perf_counter() - clock,
-                    "epochs": grounder.report.epochs,
-                    "steps": grounder.report.steps,
-                    "validation_loss": grounder.report.validation_loss,
-                },
+            _record_training(
+                store,
+                "sgn-training",
+                size,
+                seed,
+                clock,
+                cpu,
+                epochs=grounder.report.epochs,
+                steps=grounder.report.steps,
+                validation_loss=grounder.report.validation_loss,
             )
     if "policy" in todo:
         path = store.model(size, seed, "policy")
@@ -157,17 +155,25 @@ def _train(config: ExperimentConfig, store: Store, training: Any, size: int, see
             policy = DemonstrationPolicy.fit(training, actions, policy_config)
             path.parent.mkdir(parents=True, exist_ok=True)
             policy.save(path)
-            store.write_json(
-                store.timing(size, seed, "policy-training"),
-                {
-                    "what": "policy-training",
-                    "size": size,
-                    "seed": seed,
-                    "cpu_seconds": time.process_time() - cpu,
-                    "seconds": time.perf_counter() - clock,
-                },
-            )
+            _record_training(store, "policy-training", size, seed, clock, cpu)
     return Learned(grounder, policy)
+
+
+def _record_training(
+    store: Store, what: str, size: int, seed: int, clock: float, cpu: float, **details: Any
+) -> None:
+    """The timing record of a training that started at wall ``clock`` and CPU time ``cpu``."""
+    store.write_json(
+        store.timing(size, seed, what),
+        {
+            "what": what,
+            "size": size,
+            "seed": seed,
+            "cpu_seconds": time.process_time() - cpu,
+            "seconds": time.perf_counter() - clock,
+            **details,
+        },
+    )
 
 
 def _reading_errors(env, learned, instances, test_demos, vocabulary) -> dict[int, tuple[int, int]]:

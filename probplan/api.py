@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # the validator and plan files load when first used: start-up
     from probplan.pddl.plan import PlanStep
     from probplan.validate import Validation
 
-__all__ = ["load", "ground", "load_task", "load_plan", "validate", "Task"]
+__all__ = ["load", "ground", "load_task", "warn_requirements", "load_plan", "validate", "Task"]
 
 
 def load(domain_path: str | Path, problem_path: str | Path) -> tuple[ast.Domain, ast.Problem]:
@@ -51,8 +51,6 @@ def load_task(
     possibly-true atoms, with the uncertain ones kept.  ``warn`` receives the domain's
     warnings (requirements used but not declared, unknown flags, implicit types).
     """
-    from probplan.pddl.check import requirement_warnings
-
     times = times or StageTimes()
     if str(problem_path).lower().endswith(".json"):
         from probplan.jsonproblem import ground_json_problem, load_json_problem
@@ -60,16 +58,24 @@ def load_task(
         with times.stage("parse"):
             domain = load_domain(domain_path)
             probabilistic = load_json_problem(problem_path, domain)
-        for warning in requirement_warnings(domain) if warn else ():
-            warn(str(warning))
+        warn_requirements(warn, domain)
         with times.stage("ground"):
             return ground_json_problem(domain, probabilistic, prune_irrelevant=prune_irrelevant).task
     with times.stage("parse"):
         domain, problem = load(domain_path, problem_path)
-    for warning in requirement_warnings(domain, problem) if warn else ():
-        warn(str(warning))
+    warn_requirements(warn, domain, problem)
     with times.stage("ground"):
         return ground(domain, problem, prune_irrelevant=prune_irrelevant, statistics=statistics)
+
+
+def warn_requirements(
+    warn: Callable[[str], None] | None, domain: ast.Domain, problem: ast.Problem | None = None
+) -> None:
+    """Pass the domain's warnings to ``warn``; they are worked out only if someone listens."""
+    from probplan.pddl.check import requirement_warnings
+
+    for warning in requirement_warnings(domain, problem) if warn else ():
+        warn(str(warning))
 
 
 def load_plan(path: str | Path) -> tuple[PlanStep, ...]:

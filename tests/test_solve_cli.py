@@ -174,6 +174,18 @@ def test_same_plan_whatever_the_hash_seed():
     assert len(outputs) == 1
 
 
+def test_domain_warnings_on_stderr_for_pddl_and_json_problems_unless_quiet(tmp_path):
+    blocks = DOMAINS / "blocksworld"
+    undeclared = tmp_path / "domain.pddl"  # uses types without :typing
+    undeclared.write_text((blocks / "domain.pddl").read_text().replace(":strips :typing", ":strips"))
+    for problem in (blocks / "stack-3.pddl", blocks / "stack-3.json"):
+        loud = solve(undeclared, problem)
+        assert loud.returncode == 0, loud.stderr
+        assert f"{undeclared}:" in loud.stderr and "warning: uses" in loud.stderr and ":typing" in loud.stderr
+        quiet = solve(undeclared, problem, "--quiet")
+        assert quiet.returncode == 0 and quiet.stderr == "" and quiet.stdout == loud.stdout
+
+
 def test_refused_combination_and_bad_input_are_errors_without_traceback(tmp_path):
     domain, problem = DOMAINS / "blocksworld/domain.pddl", DOMAINS / "blocksworld/stack-3.pddl"
     refused = solve(domain, problem, "--search", "bfs", "--heuristic", "hff")

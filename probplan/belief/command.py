@@ -112,9 +112,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_solve(args: argparse.Namespace) -> int:
+    from probplan.api import warn_requirements
     from probplan.belief.model import compile_model
     from probplan.belief.search import search
-    from probplan.commands.report import StageTimes
+    from probplan.commands.report import StageTimes, to_stderr
     from probplan.jsonproblem import ground_json_problem, load_json_problem
     from probplan.outcome import Limits, SearchResult, Status
     from probplan.pddl.parser import load_domain
@@ -126,13 +127,14 @@ def run_solve(args: argparse.Namespace) -> int:
     with times.stage("parse"):
         domain = load_domain(args.domain)
         problem = load_json_problem(args.problem, domain)
+    warn_requirements(None if args.quiet else to_stderr(), domain)
     with times.stage("ground"):
         # the SP plan is attempted on the belief afterwards: keep every applicable action
         belief = ground_json_problem(domain, problem, prune_irrelevant=args.discretize is None)
         model = compile_model(belief.task)
     if args.discretize is not None:
         return _run_discretized(args, domain, problem, belief, model, limits, times)
-    progress = None if args.quiet else (lambda line: print(f"; {line}", file=sys.stderr))
+    progress = None if args.quiet else to_stderr("; ")
     try:
         with times.stage("search"):
             result = search(

@@ -12,7 +12,7 @@ import json
 import sys
 
 from probplan import api
-from probplan.commands.report import StageTimes
+from probplan.commands.report import StageTimes, to_stderr
 from probplan.ground import GroundingStatistics
 from probplan.task import Task
 
@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
         times=times,
         prune_irrelevant=not args.keep_irrelevant,
         statistics=statistics,
-        warn=None if args.quiet else lambda message: print(message, file=sys.stderr),
+        warn=None if args.quiet else to_stderr(),
     )
     counts = {
         "atoms": task.num_atoms,

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,18 @@ class StageTimes:
             yield
         finally:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - start
+
+
+def to_stderr(prefix: str = "") -> Callable[[str], None]:
+    """A printer of progress lines (prefix ``; ``) or warnings (no prefix) on stderr.
+
+    Flushed at once: a run cut off by its time limit still shows how far it got.
+    """
+
+    def print_line(line: str) -> None:
+        print(f"{prefix}{line}", file=sys.stderr, flush=True)
+
+    return print_line
 
 
 def plan_text(task: Task, plan: tuple[int, ...], cost: int) -> str:

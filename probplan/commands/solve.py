@@ -21,9 +21,8 @@ from __future__ import annotations
 import argparse
 import resource
 import signal
-import sys
 
-from probplan.commands.report import StageTimes, emit
+from probplan.commands.report import StageTimes, emit, to_stderr
 from probplan.outcome import Limits, SearchResult, Status
 from probplan.search import (
     DEFAULT_SEARCH,
@@ -117,10 +116,8 @@ def _solve_pddl(args: argparse.Namespace, limits: Limits, times: StageTimes):
     from probplan import api
     from probplan.search import plan
 
-    progress = None if args.quiet else _to_stderr
-    task = api.load_task(
-        args.domain, args.problem, times=times, warn=None if args.quiet else _warning_to_stderr
-    )
+    progress = None if args.quiet else to_stderr("; ")
+    task = api.load_task(args.domain, args.problem, times=times, warn=None if args.quiet else to_stderr())
     search = args.search or DEFAULT_SEARCH
     heuristic = args.heuristic or default_heuristic(search)
     if progress:
@@ -140,14 +137,6 @@ def _solve_pddl(args: argparse.Namespace, limits: Limits, times: StageTimes):
             progress=progress,
         )
     return task, result
-
-
-def _warning_to_stderr(message: str) -> None:
-    print(message, file=sys.stderr, flush=True)
-
-
-def _to_stderr(line: str) -> None:
-    print(f"; {line}", file=sys.stderr, flush=True)
 
 
 def _start_alarm(seconds: float) -> None:

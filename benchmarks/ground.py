@@ -48,6 +48,25 @@ def problems(sets: list[str], only: str | None):
                 yield name, domain_dir.name, domain, problem
 
 
+def byte_compile_probplan(source: str | None = None) -> None:
+    """Byte-compile the probplan package the runs use (``source``/probplan, or the installed
+    one), as pip does at install time.
+
+    An editable install has no ``.pyc`` files until a first import writes them, and under
+    ``PYTHONDONTWRITEBYTECODE=1`` (set on some machines) never: every run would compile
+    ~40 modules again (0.15 s here), while the peers, installed by pip, start from bytecode.
+    """
+    import compileall
+
+    if source:
+        package = Path(source) / "probplan"
+    else:
+        import probplan
+
+        package = Path(probplan.__file__).parent
+    compileall.compile_dir(package, quiet=1)
+
+
 def find_translator() -> list[str] | None:
     for python in PEER_PYTHONS:
         if python.exists():
@@ -96,6 +115,7 @@ def main() -> int:
     parser.add_argument("--domain", help="only this domain folder")
     parser.add_argument("--timeout", type=float, default=120)
     args = parser.parse_args()
+    byte_compile_probplan()
     translator = find_translator()
     if translator is None:
         print("fast_downward.translate not installed: reporting probplan alone", file=sys.stderr)

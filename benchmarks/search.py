@@ -48,7 +48,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ground import problems  # noqa: E402  (benchmarks/ground.py: the problem list)
+from ground import byte_compile_probplan, problems  # noqa: E402  (benchmarks/ground.py)
 
 PEERS = Path("/work/peers")
 PYPERPLAN = PEERS / "bin" / "pyperplan"
@@ -561,6 +561,7 @@ def main() -> int:
     global PROBPLAN_SRC
     PROBPLAN_SRC = args.probplan_src
     os.environ.setdefault("PYTHONHASHSEED", "0")
+    byte_compile_probplan(PROBPLAN_SRC)
     if args.check_plans:
         return check_plans_mode(args)
     if args.generators:

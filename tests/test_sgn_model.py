@@ -194,7 +194,11 @@ def test_bad_model_files_are_input_errors(tmp_path):
 def test_the_final_state_goal_is_the_reading_of_the_last_state(grounder):
     demo = small_dataset("stacking").demos[2]
     goal = grounder.goal_from_demo(demo, "final")
-    np.testing.assert_array_equal(np.array(list(goal.values())), grounder.predict(demo.states[-1]))
+    # the demonstration is read as one batch, the last state alone: float32 matrix products
+    # of different batch sizes may round differently (1e-8 seen on one CPU), nothing more
+    np.testing.assert_allclose(
+        np.array(list(goal.values())), grounder.predict(demo.states[-1]), rtol=1e-6, atol=1e-7
+    )
     whole = grounder.goal_from_demo(demo.states, "whole")
     assert list(whole) == list(goal)
     with pytest.raises(ValueError, match="goal method"):

@@ -29,4 +29,6 @@ def test_the_readme_starts_with_the_install_and_test_commands():
     assert lines[1] == ".venv/bin/python -m pytest"
     ci = (ROOT / ".ci" / "run").read_text()
     assert lines[1] in ci and "pip install --quiet -e '.[all]'" in ci
+    compile_step = "python -m compileall -q probplan grounding sim"
+    assert compile_step in lines[0] and compile_step in ci
     assert os.access(ROOT / ".ci" / "run", os.X_OK)

@@ -172,6 +172,27 @@ def test_a_variable_right_after_a_name() -> None:
     assert domain.actions[0].precondition.args[0] == ast.Atom("aircraft", (ast.Variable("?a"),))
 
 
+def test_an_action_without_parameters_or_with_only_some_parts() -> None:
+    # :parameters, :precondition and :effect may each be left out (IPC domains leave out
+    # :parameters of nullary actions); a missing part is empty, never an error
+    domain = parse_domain(
+        "(define (domain n) (:predicates (a) (b))"
+        " (:action go :precondition (a) :effect (b)) (:action start :effect (a))"
+        " (:action idle) (:action none :parameters () :precondition (b)))"
+    )
+    assert [(a.name, a.params) for a in domain.actions] == [
+        ("go", ()),
+        ("start", ()),
+        ("idle", ()),
+        ("none", ()),
+    ]
+    assert domain.actions[0].precondition == ast.Atom("a") and domain.actions[0].effect == ast.AddEffect(
+        ast.Atom("b")
+    )
+    assert domain.actions[1].precondition == ast.TRUE and domain.actions[2].effect == ast.AndEffect(())
+    assert parse_domain(format_domain(domain)) == domain
+
+
 def test_keywords_are_not_prefixes_of_names() -> None:
     domain = parse_domain(
         "(define (domain k) (:predicates (android) (order ?x) (nothing))"

@@ -367,6 +367,9 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
     def function_skeleton(self, children: list[Any]) -> _FunctionSkeleton:
         return _FunctionSkeleton(children[0], children[1])
 
+    def parameters(self, children: list[Any]) -> tuple[TypedName, ...]:
+        return children[0]
+
     def action(self, children: list[Any]) -> _Section:
         keyword, name, params, precondition, effect = children
         action = ActionDef(

@@ -15,13 +15,19 @@ test_check.py runs the semantic folder with the same machinery.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import re
 import subprocess
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_ground import TRANSLATOR_OPERATORS, benchmark_files  # the copied benchmark pairs
 
 from probplan.cli import main
 from probplan.errors import EXIT_INPUT_ERROR, EXIT_UNSUPPORTED, InputError, ProbplanError
@@ -216,3 +222,77 @@ def test_read_source_of_a_plain_file(tmp_path: Path) -> None:
     path = tmp_path / "x.pddl"
     path.write_text("(define (domain x))")
     assert read_source(str(path)) == "(define (domain x))"
+
+
+# --- mutated benchmark files -------------------------------------------------------------
+
+PAIRS = [benchmark_files(domain, problem) for domain, problem in sorted(TRANSLATOR_OPERATORS)]
+NOISE = [
+    "(",
+    ")",
+    ":parameters",
+    ":precondition",
+    ":effect",
+    "?x",
+    "- ",
+    "either",
+    "and",
+    "not",
+    "forall",
+    "when",
+    "=",
+    ":types",
+    "increase",
+    "(total-cost)",
+    "-3",
+    "1.5",
+    ":derived",
+    ":durative-action",
+    "\x00",
+    "é",
+    ";",
+    '"',
+    "object",
+    ":init",
+    ":goal",
+    "imply",
+    "or",
+]
+
+
+@st.composite
+def mutations(draw):
+    """A benchmark pair with one edit of one file: a span deleted, noise inserted, a cut."""
+    domain, problem = draw(st.sampled_from(PAIRS))
+    texts = {"domain": domain.read_text("latin-1"), "problem": problem.read_text("latin-1")}
+    which = draw(st.sampled_from(sorted(texts)))
+    text = texts[which]
+    start = draw(st.integers(0, len(text)))
+    end = min(len(text), start + draw(st.integers(1, 40)))
+    edit = draw(st.sampled_from(["delete", "insert", "cut"]))
+    if edit == "delete":
+        text = text[:start] + text[end:]
+    elif edit == "insert":
+        text = text[:start] + " " + draw(st.sampled_from(NOISE)) + " " + text[start:]
+    else:
+        text = text[:start]
+    texts[which] = text
+    return texts
+
+
+@settings(max_examples=80, deadline=None)
+@given(mutations())
+def test_mutated_benchmark_files_give_a_contract_exit_code_and_a_located_message(texts) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {name: Path(tmp) / f"{name}.pddl" for name in texts}
+        for name, path in paths.items():
+            path.write_text(texts[name], encoding="utf-8")
+        err = io.StringIO()
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+            code = main(["ground", str(paths["domain"]), str(paths["problem"]), "--quiet"])
+    assert code in (0, EXIT_INPUT_ERROR, EXIT_UNSUPPORTED), err.getvalue()
+    if code:  # file:line:column of one of the two files, then the message
+        assert re.match(
+            rf"({re.escape(str(paths['domain']))}|{re.escape(str(paths['problem']))}):\d+:\d+: ",
+            err.getvalue(),
+        ), err.getvalue()

@@ -11,6 +11,7 @@ minimises and why the defaults are what they are.
 
 from __future__ import annotations
 
+import mmap
 from collections.abc import Callable
 
 from probplan.errors import InputError, UnsupportedFeature
@@ -43,7 +44,10 @@ _BLIND_SEARCHES = ("bfs", "ucs")
 _CHEAP_HEURISTICS = ("blind", "goalcount")  # limits are checked every 64 expansions, not each
 _GREEDY_SEARCHES = ("gbfs", "lazy-gbfs")
 _HEURISTIC_OF = {"gbfs": "hff", "lazy-gbfs": "hff", "wastar": "hff", "astar": "lmcut"}
-_RESERVE_BYTES = 16 << 20  # freed on MemoryError, so that reporting it has room
+# Address space held back and released on MemoryError, so that reporting it has room under
+# --memory-limit (RLIMIT_AS counts mappings).  An anonymous mmap, not a bytearray: its pages
+# are never touched, where zeroing 16 MB cost every search 17 ms at start.
+_RESERVE_BYTES = 16 << 20
 
 
 def default_heuristic(search: str) -> str | None:
@@ -92,7 +96,7 @@ def plan(
     if search == "wastar" and not weight >= 1:
         raise InputError(f"the weight of weighted A* must be at least 1, got {weight}")
     monitor = Monitor(limits or Limits(), progress)
-    reserve = bytearray(_RESERVE_BYTES)
+    reserve = mmap.mmap(-1, _RESERVE_BYTES)
     try:
         model = SuccessorGenerator(task)
         if search == "bfs":
@@ -121,5 +125,5 @@ def plan(
     except MemoryError:
         status = Status.OUT_OF_MEMORY
     # outside the except clauses: the traceback, and with it the search's dicts, is gone
-    del reserve
+    reserve.close()
     return monitor.result(status)

@@ -121,6 +121,7 @@ def _ground(
     clock.lap("instantiate")
 
     invariants = find_invariants(normal, init)
+    mutex = None
     if invariants:
         mutex = MutexCheck(invariants, atoms.keys)
         actions = [a for a in actions if len(a.pre_pos) < 2 or not mutex.conflict(a.pre_pos)]
@@ -139,7 +140,9 @@ def _ground(
     uncertain_ids = [
         atoms.ids[p][a] for p, a in uncertain_keys if a in atoms.ids.get(p, ())
     ]  # they stay atoms of the task even if nothing reads or changes them: a belief has them
-    task = _number(normal, atoms, actions, axioms, goal, certain_init, instantiator.layer, uncertain_ids)
+    task = _number(
+        normal, atoms, actions, axioms, goal, certain_init, instantiator.layer, uncertain_ids, mutex
+    )
     clock.lap("prune")
     return task
 
@@ -405,6 +408,7 @@ def _number(
     certain_init: list[int],
     layer: dict[int, int],
     kept: Iterable[int] = (),
+    mutex: MutexCheck | None = None,
 ) -> Task:
     heads = {ax.head for ax in axioms}
     used: set[int] = set(goal[0]) | set(goal[1]) | set(kept)
@@ -461,4 +465,5 @@ def _number(
         actions=task_actions,
         axioms=tuple(task_axioms),
         has_costs=normal.has_costs,
+        mutex_groups=tuple(ids(group) for group in mutex.groups(basic)) if mutex else (),
     )

@@ -115,6 +115,14 @@ class MutexCheck:
             self._instances[atom] = instances
         return instances
 
+    def groups(self, atoms: Iterable[int]) -> list[list[int]]:
+        """The atoms of each invariant instance, where it has two or more of ``atoms``."""
+        members: dict[tuple, list[int]] = {}
+        for atom in atoms:
+            for instance in self._of(atom):
+                members.setdefault(instance, []).append(atom)
+        return [group for group in members.values() if len(group) > 1]
+
     def conflict(self, atoms: Iterable[int]) -> bool:
         seen: set[tuple] = set()
         for atom in set(atoms):

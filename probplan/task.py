@@ -66,6 +66,9 @@ class Task:
     actions: tuple[Action, ...]
     axioms: tuple[Axiom, ...] = ()
     has_costs: bool = False  # the problem asks to minimise total-cost
+    # Sets of basic atoms no reachable state holds two of (from the grounder's invariants):
+    # the successor generator visits such a set's atoms through one switch.  () is "unknown".
+    mutex_groups: tuple[tuple[int, ...], ...] = ()
 
     @property
     def num_atoms(self) -> int:

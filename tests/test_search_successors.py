@@ -64,6 +64,43 @@ def test_compiled_and_data_walks_of_the_tree_agree(preconditions, state):
     assert sorted(_data_walk(tree)(state)) == expected
 
 
+@st.composite
+def _mutex_cases(draw):
+    """Operators below a shared literal over many atoms of one mutex group, and states that
+    hold at most one atom of each group: the walk's lookup tables for one leaf per key."""
+    group = list(range(1, draw(st.integers(10, 14))))
+    others = list(range(group[-1] + 1, group[-1] + 6))
+    hub = draw(st.sampled_from([0, *others]))
+    preconditions = [
+        [(hub, True), (atom, True)] for atom in draw(st.sets(st.sampled_from(group), min_size=9))
+    ]
+    preconditions += draw(
+        st.lists(
+            st.lists(st.tuples(st.sampled_from([0, *group, *others]), st.booleans()), max_size=3).map(
+                lambda lits: list(dict(lits).items())
+            ),
+            max_size=20,
+        )
+    )
+    held = draw(st.sampled_from([None, *group]))
+    free = draw(st.sets(st.sampled_from([0, *others])))
+    state = sum(1 << atom for atom in free) | (1 << held if held is not None else 0)
+    return preconditions, (tuple(group),), state
+
+
+@settings(max_examples=100, deadline=None)
+@given(_mutex_cases())
+def test_the_compiled_walk_with_mutex_groups_finds_the_applicable_operators(case):
+    preconditions, groups, state = case
+    expected = [
+        op
+        for op, lits in enumerate(preconditions)
+        if all(bool(state >> atom & 1) is value for atom, value in lits)
+    ]
+    found = _compiled_walk(build_tree(preconditions), groups)(state)
+    assert sorted(found) == expected and len(found) == len(set(found))
+
+
 def test_a_large_tree_is_walked_as_data_and_built_at_once():
     """compile() of a big generated tree takes minutes and ignores the time limit's signal."""
     rng = random.Random(0)

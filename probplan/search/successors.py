@@ -18,7 +18,9 @@ from __future__ import annotations
 import sys
 from collections import Counter
 from collections.abc import Callable, Sequence
+from functools import reduce
 from itertools import groupby
+from operator import or_
 
 from probplan.search.axioms import AxiomEvaluator
 from probplan.task import Task
@@ -32,7 +34,9 @@ _MAX_COMPILED_DEPTH = 80  # CPython refuses more than 100 levels of indentation
 # 68 s for transport-sat08 p10's 33341.  Larger trees are walked as data (about half the
 # speed of the compiled walk, built in milliseconds).
 _MAX_COMPILED_NODES = 4_000
-_SWITCH_MIN = 8  # positive children from which a node becomes a switch
+_SWITCH_MIN = 8  # positive children with subtrees from which a node switches over them
+_LEAF_TABLE_MIN = 3  # positive leaf children from which a node looks them up in tables
+_LEAF_CHUNK = 8  # leaves per table of all their subsets: 256 entries
 
 
 class SuccessorGenerator:
@@ -53,7 +57,8 @@ class SuccessorGenerator:
         # True when every successor is ``state & keep[a] | add[a]``: the searches inline it
         self.plain = self.axioms is None and not any(bits.conditional)
         self.applicable: Callable[[int], list[int]] = compile_applicable(
-            [_preconditions(action.pre_pos, action.pre_neg) for action in task.actions]
+            [_preconditions(action.pre_pos, action.pre_neg) for action in task.actions],
+            task.mutex_groups,
         )
 
     def is_goal(self, state: int) -> bool:
@@ -146,78 +151,132 @@ def _tree_shape(root: Node) -> tuple[int, int]:
     return depth, nodes
 
 
-def compile_applicable(preconditions: Sequence[Sequence[Literal]]) -> Callable[[int], list[int]]:
-    """A function from a state to the operators whose literals all hold, in tree order."""
+def compile_applicable(
+    preconditions: Sequence[Sequence[Literal]], mutex_groups: Sequence[Sequence[int]] = ()
+) -> Callable[[int], list[int]]:
+    """A function from a state to the operators whose literals all hold, in tree order.
+
+    ``mutex_groups``: sets of atoms of which no state the function is called on holds two.
+    """
     longest = max((len(pres) for pres in preconditions), default=0)
     if sys.getrecursionlimit() < longest + 100:  # the tree is built and converted recursively
         sys.setrecursionlimit(longest + 100)
     root = build_tree(preconditions)
     depth, nodes = _tree_shape(root)
     if depth <= _MAX_COMPILED_DEPTH and nodes <= _MAX_COMPILED_NODES:
-        return _compiled_walk(root)
+        return _compiled_walk(root, mutex_groups)
     return _data_walk(root)
 
 
-def _compiled_walk(root: Node) -> Callable[[int], list[int]]:
-    """The tree as nested ``if`` tests; a node with many positive children as a switch.
+def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Callable[[int], list[int]]:
+    """The tree as nested ``if`` tests, with two kinds of lookup for positive children.
 
-    A switch ANDs the state with the mask of its children's atoms and visits only the
-    children whose atom is set (each compiled into a function of its own, reached through
-    a dict from bit to function): gripper's ``at-robby`` and ``free`` nodes have dozens of
-    children of which one or two hold.  Measured on blind BFS: +30% expansions per second
-    on gripper prob10, +10-20% on logistics, -3% on blocks (whose wide nodes hold several
-    true children each).
+    Children that are leaves (operators, nothing below) are looked up in tables, up to
+    ``_LEAF_CHUNK`` of them at a time: the state ANDed with their atoms indexes the
+    operators of exactly the children that hold, one lookup instead of a test per child
+    whatever number of them holds (blocks' ``clear ?y`` nodes have seven or eight ``holding
+    ?x`` leaves, rovers' ``at ?r ?w`` nodes five of which most hold).  More leaves than that
+    in one mutex group share one table of single atoms.  Children with subtrees, from
+    ``_SWITCH_MIN`` of them, are a switch: the state ANDed with their atoms, and only the
+    children whose bit is set are visited, each compiled into a function of its own
+    (gripper's ``at-robby`` and ``free`` nodes have dozens of children of which one or two
+    hold).  Measured on the applicable actions of 5000 random-walk states, against the
+    switch alone: blocks 1.3-1.6x, gripper 1.8-1.9x, logistics 1.7x, satellite 1.5x,
+    rovers 1.3x faster, none slower (docs/search.md).
     """
+    groups_of: dict[int, set[int]] = {}
+    for group, members in enumerate(mutex_groups):
+        for atom in members:
+            groups_of.setdefault(atom, set()).add(group)
+
+    def exclusive(literals: list[int]) -> bool:
+        """At most one of the atoms holds: one mutex group holds them all."""
+        return bool(set.intersection(*(groups_of.get(atom, set()) for atom in literals)))
+
     atoms: set[int] = set()
     functions: list[tuple[str, list[str]]] = []
-    switches: list[tuple[str, dict[int, str]]] = []
+    switches: list[dict[int, str]] = []  # bit -> the function of the child with that atom
+    tables: list[dict[int, tuple[int, ...]]] = []  # state & mask -> operators of the leaves
+    # (the mask of a table is the union of its keys)
 
     def emit(node: Node, indent: str, lines: list[str]) -> None:
         here, children = node
         if here:
             lines.append(f"{indent}found += {here!r}")
         positive = [(atom, child) for (atom, value), child in children if value]
-        sequential = children
-        if len(positive) >= _SWITCH_MIN:
-            sequential = [(lit, child) for lit, child in children if not lit[1]]
+        done: set[int] = set()  # the atoms of children visited by a table or a switch
+        leaves = [(atom, child[0]) for atom, child in positive if not child[1]]
+        if len(leaves) >= _LEAF_TABLE_MIN:
+            if len(leaves) > _LEAF_CHUNK and exclusive([atom for atom, _ in leaves]):
+                # no state the function is called on holds two: its key has one bit or none
+                here_tables = [{0: (), **{1 << atom: ops for atom, ops in leaves}}]
+            else:
+                here_tables = [_subset_table(chunk) for chunk in _chunks(leaves, _LEAF_CHUNK)]
+            for table in here_tables:
+                lines.append(f"{indent}found += t{len(tables)}[state & mt{len(tables)}]")
+                tables.append(table)
+            done.update(atom for atom, _ in leaves)
+        switched = [(atom, child) for atom, child in positive if atom not in done]
+        if len(switched) < _SWITCH_MIN:
+            switched = []
+        if switched:
             table = {}
-            for atom, child in positive:
-                name = f"f{len(functions)}"
+            for atom, child in switched:
+                table[atom] = name = f"f{len(functions)}"
                 body: list[str] = []
                 functions.append((name, body))
                 emit(child, "  ", body)
-                table[atom] = name
-                atoms.add(atom)
-            switch = f"s{len(switches)}"
-            switches.append((switch, table))
+            done.update(table)
+            atoms.update(table)
             lines += [
-                f"{indent}m = state & m{switch}",
+                f"{indent}m = state & ms{len(switches)}",
                 f"{indent}while m:",
                 f"{indent} low = m & -m",
                 f"{indent} m ^= low",
-                f"{indent} {switch}[low](state, found)",
+                f"{indent} s{len(switches)}[low](state, found)",
             ]
-        for (atom, value), child in sequential:
+            switches.append(table)
+        for (atom, value), child in children:
+            if value and atom in done:
+                continue
             atoms.add(atom)
             lines.append(f"{indent}if {'' if value else 'not '}state & b{atom}:")
             emit(child, indent + " ", lines)
 
     root_lines: list[str] = []
     emit(root, "  ", root_lines)
-    source = ["def make(masks, switch_masks):"]
+    source = ["def make(masks, tables):"]
     source += [f" b{atom} = masks[{atom}]" for atom in sorted(atoms)]
-    source += [f" m{name} = switch_masks[{i}]" for i, (name, _) in enumerate(switches)]
+    source += [f" ms{i} = {' | '.join(f'b{atom}' for atom in table)}" for i, table in enumerate(switches)]
+    for i in range(len(tables)):
+        source += [f" t{i}, mt{i} = tables[{i}]"]
     for name, body in functions:
         source += [f" def {name}(state, found):", *(body or ["  pass"])]
     source += [
-        f" {name} = {{" + ", ".join(f"b{a}: {f}" for a, f in table.items()) + "}" for name, table in switches
+        f" s{i} = {{" + ", ".join(f"b{atom}: {name}" for atom, name in table.items()) + "}"
+        for i, table in enumerate(switches)
     ]
     source += [" def applicable(state):", "  found = []", *root_lines]
     source += ["  return found", " return applicable"]
     namespace: dict = {}
     exec(compile("\n".join(source), "<successor generator>", "exec"), namespace)  # noqa: S102
-    switch_masks = [sum(1 << atom for atom in table) for _, table in switches]
-    return namespace["make"]({atom: 1 << atom for atom in atoms}, switch_masks)
+    with_masks = [(table, reduce(or_, table)) for table in tables]
+    return namespace["make"]({atom: 1 << atom for atom in atoms}, with_masks)
+
+
+def _chunks(items: list, size: int) -> list[list]:
+    """``items`` in consecutive chunks of at most ``size``, as equal in length as can be."""
+    count = -(-len(items) // size)
+    return [items[i * len(items) // count : (i + 1) * len(items) // count] for i in range(count)]
+
+
+def _subset_table(leaves: list[tuple[int, tuple[int, ...]]]) -> dict[int, tuple[int, ...]]:
+    """For every subset of the leaves' atoms, as a mask, the operators of those leaves in order."""
+    table: dict[int, tuple[int, ...]] = {0: ()}
+    for atom, operators in leaves:
+        bit = 1 << atom
+        table.update({key | bit: ops + operators for key, ops in table.items()})
+    return table
 
 
 def _data_walk(root: Node) -> Callable[[int], list[int]]:

@@ -13,7 +13,6 @@ import importlib
 import os
 import signal
 import sys
-import traceback
 
 from probplan.errors import EXIT_INPUT_ERROR, EXIT_INTERNAL_ERROR, EXIT_OUT_OF_MEMORY, ProbplanError
 
@@ -93,6 +92,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _internal_error() -> int:
     """Say that the fault is ours; keep the traceback for a bug report behind a switch."""
+    import traceback  # 10 ms at start for what only a bug needs
+
     if os.environ.get("PROBPLAN_DEBUG"):
         traceback.print_exc()
     else:

@@ -198,3 +198,26 @@ def test_refused_combination_and_bad_input_are_errors_without_traceback(tmp_path
     assert missing.returncode == 31 and "Traceback" not in missing.stderr
     bad_limit = solve(domain, problem, "--time-limit", "-3")
     assert bad_limit.returncode == 31
+
+
+def test_a_bug_of_ours_is_exit_35_with_one_line_and_the_traceback_behind_a_switch(
+    tmp_path, monkeypatch, capsys
+):
+    """An exception that is not the input's fault: a message that says so, no traceback
+    unless PROBPLAN_DEBUG is set."""
+    import probplan.commands.solve as solve_command
+    from probplan.errors import EXIT_INTERNAL_ERROR
+
+    def broken(args):
+        raise RuntimeError("a planted bug")
+
+    monkeypatch.setattr(solve_command, "run", broken)
+    domain, problem = DATA / "gripper" / "domain.pddl", DATA / "gripper" / "prob01.pddl"
+    monkeypatch.delenv("PROBPLAN_DEBUG", raising=False)
+    assert main(["solve", str(domain), str(problem)]) == EXIT_INTERNAL_ERROR
+    err = capsys.readouterr().err
+    assert "internal error" in err and "RuntimeError: a planted bug" in err
+    assert "Traceback" not in err
+    monkeypatch.setenv("PROBPLAN_DEBUG", "1")
+    assert main(["solve", str(domain), str(problem)]) == EXIT_INTERNAL_ERROR
+    assert "Traceback (most recent call last)" in capsys.readouterr().err

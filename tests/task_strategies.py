@@ -118,8 +118,10 @@ def to_bits(state: State) -> int:
     return sum(1 << atom for atom in state)
 
 
-def transitions(task: Task) -> dict[State, list[tuple[int, State]]]:
-    """Every reachable state (with derived atoms) and its (action, successor) pairs."""
+def transitions(task: Task, limit: int | None = None) -> dict[State, list[tuple[int, State]]]:
+    """Every reachable state (with derived atoms) and its (action, successor) pairs; with
+    ``limit``, the first ``limit`` states met breadth-first (successors past it are named in
+    the pairs but not explored)."""
     start = task.initial_state()
     graph: dict[State, list[tuple[int, State]]] = {}
     queue = deque([start])
@@ -130,7 +132,7 @@ def transitions(task: Task) -> dict[State, list[tuple[int, State]]]:
             if task.applicable(state, action):
                 successor = task.successor(state, action)
                 graph[state].append((index, successor))
-                if successor not in graph:
+                if successor not in graph and (limit is None or len(graph) < limit):
                     graph[successor] = []
                     queue.append(successor)
     return graph

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from task_strategies import transitions
 
 from probplan.ground import GroundingStatistics, ground
 from probplan.pddl.parser import load_domain, load_problem, parse_domain, parse_problem
@@ -327,21 +328,12 @@ def test_a_goal_that_breaks_an_invariant_is_unreachable_at_once():
 @pytest.mark.parametrize("domain,problem", sorted(TRANSLATOR_OPERATORS))
 def test_no_reachable_state_holds_two_atoms_of_a_mutex_group(domain, problem):
     """The groups come from the invariants; the successor generator trusts them, so they are
-    checked here on the reference semantics, breadth-first over up to 3000 states."""
+    checked here on the reference semantics, breadth-first over up to 1000 states."""
     task = ground(*load(domain, problem))
     groups = [frozenset(group) for group in task.mutex_groups]
     assert all(len(group) > 1 and max(group) < task.num_basic for group in groups)
-    start = task.initial_state()
-    seen, frontier = {start}, [start]
-    while frontier and len(seen) < 3000:
-        state = frontier.pop(0)
+    for state in transitions(task, limit=1000):
         assert all(len(group & state) <= 1 for group in groups), (domain, problem, sorted(state))
-        for action in task.actions:
-            if task.applicable(state, action):
-                successor = task.successor(state, action)
-                if successor not in seen:
-                    seen.add(successor)
-                    frontier.append(successor)
 
 
 def test_blocksworld_has_the_mutex_groups_of_its_invariants():

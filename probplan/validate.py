@@ -4,8 +4,11 @@ This deliberately shares nothing with normalisation and grounding: it executes t
 on the parsed domain directly — quantifiers range over the objects when they are met,
 derived predicates are computed by a stratified bottom-up fixpoint over their definitions,
 conditional effects are evaluated on the state before the action — so that a grounding bug
-cannot hide behind a validator built on the same code.  It is slow by design and meant
-for checking plans, not for search.
+cannot hide behind a validator built on the same code.  It is meant for checking plans,
+not for search; the one economy is that a quantifier binds its variables one at a time and
+tests each conjunct of its body as soon as the variables it reads are bound, so that
+``(exists (?q ?m ?n) (and (activate ?p ?t) ...))`` fails before enumerating anything when
+``(activate ?p ?t)`` is false (optical-telegraphs p01's 28 steps: 9.5 s before, 0.5 s after).
 """
 
 from __future__ import annotations
@@ -71,6 +74,7 @@ class LiftedWorld:
             envs = [dict(zip((p.name for p in d.params), values)) for values in itertools.product(*domains)]
             self.derived_defs.setdefault(d.predicate, []).append((d, envs))
         self.strata = _strata(domain.derived)
+        self._quantifiers: dict[int, tuple[ast.Condition, _Quantifier]] = {}
 
     def members(self, types: Sequence[str]) -> list[str]:
         key = tuple(types)
@@ -96,8 +100,26 @@ class LiftedWorld:
             return any(self.holds(c, env, state) for c in cond.args)
         if isinstance(cond, ast.Imply):
             return not self.holds(cond.antecedent, env, state) or self.holds(cond.consequent, env, state)
-        quantify = all if isinstance(cond, ast.Forall) else any
-        return quantify(self.holds(cond.body, inner, state) for inner in self.bindings(cond.params, env))
+        cached = self._quantifiers.get(id(cond))
+        if cached is None or cached[0] is not cond:  # the entry keeps cond alive: ids stay unique
+            cached = self._quantifiers[id(cond)] = (cond, _Quantifier.of(cond))
+        witness = self._witness(cached[1], 0, env, state)
+        return witness if isinstance(cond, ast.Exists) else not witness
+
+    def _witness(
+        self, quantifier: _Quantifier, bound: int, env: dict[str, str], state: set[GroundAtom]
+    ) -> bool:
+        """Whether a binding of the quantifier's variables from ``bound`` on satisfies its
+        conjuncts, given those before ``bound`` in ``env``."""
+        if not all(self.holds(c, env, state) for c in quantifier.stages[bound]):
+            return False
+        if bound == len(quantifier.params):
+            return True
+        param = quantifier.params[bound]
+        return any(
+            self._witness(quantifier, bound + 1, {**env, param.name: value}, state)
+            for value in self.members(param.types)
+        )
 
     def bindings(self, params: Sequence[ast.TypedName], env: dict[str, str]):
         for values in itertools.product(*(self.members(p.types) for p in params)):
@@ -247,6 +269,60 @@ def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep])
 
 
 # --- helpers ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Quantifier:
+    """``exists params: conjuncts``, the conjuncts staged by the variables they read; a
+    ``forall params: body`` is the negation of ``exists params: (not body)``.
+
+    ``stages[k]`` holds the conjuncts that read none of ``params[k:]``: tested once the
+    first ``k`` variables are bound.  Nested quantifiers of the same kind are merged
+    (unless an inner one reuses an outer one's variable name), an ``exists`` body's
+    ``and`` and a ``forall`` body's ``or`` split into their parts.
+    """
+
+    params: tuple[ast.TypedName, ...]
+    stages: tuple[tuple[ast.Condition, ...], ...]
+
+    @classmethod
+    def of(cls, cond: ast.Exists | ast.Forall) -> _Quantifier:
+        kind = type(cond)
+        params = list(cond.params)
+        body = cond.body
+        while isinstance(body, kind) and not {p.name for p in body.params} & {p.name for p in params}:
+            params += body.params
+            body = body.body
+        if kind is ast.Exists:
+            conjuncts = _parts(body, ast.And)
+        else:
+            conjuncts = [ast.Not(part) for part in _parts(body, ast.Or)]
+        position = {p.name: i for i, p in enumerate(params)}
+        stages: list[list[ast.Condition]] = [[] for _ in range(len(params) + 1)]
+        for conjunct in conjuncts:
+            reads = [position[v] + 1 for v in _variables(conjunct) if v in position]
+            stages[max(reads, default=0)].append(conjunct)
+        return cls(tuple(params), tuple(map(tuple, stages)))
+
+
+def _parts(cond: ast.Condition, kind: type) -> list[ast.Condition]:
+    """The operands of nested ``kind`` (And or Or) nodes, flattened."""
+    if isinstance(cond, kind):
+        return [part for arg in cond.args for part in _parts(arg, kind)]
+    return [cond]
+
+
+def _variables(cond: ast.Condition) -> set[str]:
+    """The free variables of a condition."""
+    if isinstance(cond, ast.Atom):
+        return {t.name for t in cond.args if isinstance(t, ast.Variable)}
+    if isinstance(cond, ast.Not):
+        return _variables(cond.arg)
+    if isinstance(cond, ast.And | ast.Or):
+        return set().union(*map(_variables, cond.args))
+    if isinstance(cond, ast.Imply):
+        return _variables(cond.antecedent) | _variables(cond.consequent)
+    return _variables(cond.body) - {p.name for p in cond.params}
 
 
 def _bind(args: Sequence[ast.Term], env: dict[str, str]) -> tuple[str, ...]:

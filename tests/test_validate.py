@@ -89,3 +89,23 @@ def test_a_plan_file_with_a_syntax_error_is_an_input_error(tmp_path, capsys):
     plan.write_text("(pick-up a\n")
     assert main(["validate", str(BLOCKS), str(STACK3), str(plan)]) == 31
     assert f"{plan}:1:" in capsys.readouterr().err
+
+
+OPTICAL = Path(__file__).parent / "data" / "derived" / "optical-telegraphs"  # IPC 2004, not in shared/
+
+
+def test_derived_predicates_under_nested_quantifiers_validate_in_seconds():
+    """optical-telegraphs' derived predicates nest three or four existentials over a
+    conjunction whose first atom reads none of them; binding the variables one at a time and
+    testing that atom first took the 28-step plan from 9.5 s to 0.5 s (2026-12-17)."""
+    import time
+
+    plan = (OPTICAL / "p01.plan").read_text().splitlines()
+    plan = [line for line in plan if line.startswith("(")]
+    domain, problem = api.load(OPTICAL / "domain.pddl", OPTICAL / "p01.pddl")
+    start = time.process_time()
+    result = api.validate(domain, problem, plan)
+    assert result.valid and result.steps == 28
+    assert time.process_time() - start < 5
+    truncated = api.validate(domain, problem, plan[:-1])
+    assert not truncated.valid and "goal" in truncated.reason

@@ -67,7 +67,7 @@ class Task:
     axioms: tuple[Axiom, ...] = ()
     has_costs: bool = False  # the problem asks to minimise total-cost
     # Sets of basic atoms no reachable state holds two of (from the grounder's invariants):
-    # the successor generator visits such a set's atoms through one switch.  () is "unknown".
+    # the successor generator looks up many leaves of one such set in one table.  () is "unknown".
     mutex_groups: tuple[tuple[int, ...], ...] = ()
 
     @property

@@ -503,7 +503,7 @@ def generators_mode(args: argparse.Namespace) -> int:
     from probplan.search.successors import (
         SuccessorGenerator,
         _data_walk,
-        _preconditions,
+        action_literals,
         build_tree,
     )
 
@@ -515,7 +515,7 @@ def generators_mode(args: argparse.Namespace) -> int:
         if domain_name not in ("blocks", "gripper"):
             continue
         task = api.load_task(domain, problem)
-        pres = [_preconditions(a.pre_pos, a.pre_neg) for a in task.actions]
+        pres = action_literals(task)
         bits = task.bits
         tests = list(enumerate(zip(bits.pre_pos, bits.pre_neg)))
 

@@ -16,6 +16,7 @@ from probplan.search.successors import (
     _data_walk,
     build_tree,
     compile_applicable,
+    listing_order,
 )
 
 
@@ -44,15 +45,15 @@ def test_derived_atoms_match_the_reference_on_any_basic_state(task, data):
 
 
 literal_lists = st.lists(
-    st.lists(st.tuples(st.integers(0, 9), st.booleans()), max_size=5).map(
+    st.lists(st.tuples(st.integers(0, 15), st.booleans()), max_size=5).map(
         lambda lits: list(dict(lits).items())  # one polarity per atom
     ),
-    max_size=30,
-)
+    max_size=60,
+)  # up to 60 operators over 16 atoms: nodes with leaf tables and switches both occur
 
 
 @settings(max_examples=100, deadline=None)
-@given(literal_lists, st.integers(0, 2**10 - 1))
+@given(literal_lists, st.integers(0, 2**16 - 1))
 def test_compiled_and_data_walks_of_the_tree_agree(preconditions, state):
     tree = build_tree(preconditions)
     expected = [
@@ -61,7 +62,10 @@ def test_compiled_and_data_walks_of_the_tree_agree(preconditions, state):
         if all(bool(state >> atom & 1) is value for atom, value in lits)
     ]
     assert sorted(_compiled_walk(tree)(state)) == expected
-    assert sorted(_data_walk(tree)(state)) == expected
+    # both list them in one order, the same for every state
+    in_order = [op for op in listing_order(preconditions) if op in expected]
+    assert _compiled_walk(tree)(state) == in_order
+    assert _data_walk(tree)(state) == in_order
 
 
 @st.composite
@@ -98,7 +102,30 @@ def test_the_compiled_walk_with_mutex_groups_finds_the_applicable_operators(case
         if all(bool(state >> atom & 1) is value for atom, value in lits)
     ]
     found = _compiled_walk(build_tree(preconditions), groups)(state)
-    assert sorted(found) == expected and len(found) == len(set(found))
+    assert found == [op for op in listing_order(preconditions) if op in expected]
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.integers(1, 3), min_size=8, max_size=12), literal_lists, st.data())
+def test_switch_nodes_list_their_operators_in_the_listing_order(branches, extra, data):
+    """Eight or more branch atoms, each above operators of its own: the root switches over
+    them, and the walks must still list what applies in ``listing_order``."""
+    preconditions, atom = [], 16
+    for width in branches:
+        branch, atom = atom, atom + 1
+        for _ in range(width):
+            preconditions.append([(branch, True), (atom, True)])
+            atom += 1
+    preconditions += extra
+    state = data.draw(st.integers(0, 2**atom - 1))
+    tree = build_tree(preconditions)
+    expected = [
+        op
+        for op in listing_order(preconditions)
+        if all(bool(state >> a & 1) is value for a, value in preconditions[op])
+    ]
+    assert _compiled_walk(tree)(state) == expected
+    assert _data_walk(tree)(state) == expected
 
 
 def test_a_large_tree_is_walked_as_data_and_built_at_once():

@@ -95,22 +95,12 @@ class BeliefModel:
     def generation_rank(self) -> np.ndarray:
         """Each action's place in the order the discrete search lists applicable actions.
 
-        The discrete successor generator lists the applicable actions of a state in the
-        pre-order of its decision tree; on 0/1 beliefs the belief search breaks ties the same
-        way, so that it generates, and so expands, exactly what the discrete search does.
+        On 0/1 beliefs the belief search breaks ties by it, so that it generates, and so
+        expands, exactly what the discrete search does.
         """
-        from probplan.search.successors import build_tree
+        from probplan.search.successors import action_literals, listing_order
 
-        task = self.task
-        root = build_tree(
-            [[(a, True) for a in act.pre_pos] + [(a, False) for a in act.pre_neg] for act in task.actions]
-        )
-        order: list[int] = []
-        stack = [root]
-        while stack:
-            here, children = stack.pop()
-            order.extend(here)
-            stack.extend(child for _, child in reversed(children))
+        order = listing_order(action_literals(self.task))
         rank = np.empty(len(order), dtype=np.int64)
         rank[order] = np.arange(len(order))
         return rank

@@ -57,7 +57,7 @@ class SuccessorGenerator:
         # True when every successor is ``state & keep[a] | add[a]``: the searches inline it
         self.plain = self.axioms is None and not any(bits.conditional)
         self.applicable: Callable[[int], list[int]] = compile_applicable(
-            [_preconditions(action.pre_pos, action.pre_neg) for action in task.actions],
+            action_literals(task),
             task.mutex_groups,
         )
 
@@ -105,8 +105,12 @@ class SuccessorGenerator:
         return sum(self.costs[action] for action in plan)
 
 
-def _preconditions(pre_pos: Sequence[int], pre_neg: Sequence[int]) -> list[Literal]:
-    return [(atom, True) for atom in pre_pos] + [(atom, False) for atom in pre_neg]
+def action_literals(task: Task) -> list[list[Literal]]:
+    """Each action's precondition as literals: what the decision tree is built from."""
+    return [
+        [(atom, True) for atom in action.pre_pos] + [(atom, False) for atom in action.pre_neg]
+        for action in task.actions
+    ]
 
 
 # --- the decision tree -------------------------------------------------------------------
@@ -203,22 +207,16 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
         here, children = node
         if here:
             lines.append(f"{indent}found += {here!r}")
-        positive = [(atom, child) for (atom, value), child in children if value]
-        done: set[int] = set()  # the atoms of children visited by a table or a switch
-        leaves = [(atom, child[0]) for atom, child in positive if not child[1]]
-        if len(leaves) >= _LEAF_TABLE_MIN:
+        leaves, switched, rest = _arrange(children)
+        if leaves:
             if len(leaves) > _LEAF_CHUNK and exclusive([atom for atom, _ in leaves]):
                 # no state the function is called on holds two: its key has one bit or none
-                here_tables = [{0: (), **{1 << atom: ops for atom, ops in leaves}}]
+                here_tables = [{0: (), **{1 << atom: child[0] for atom, child in leaves}}]
             else:
                 here_tables = [_subset_table(chunk) for chunk in _chunks(leaves, _LEAF_CHUNK)]
             for table in here_tables:
                 lines.append(f"{indent}found += t{len(tables)}[state & mt{len(tables)}]")
                 tables.append(table)
-            done.update(atom for atom, _ in leaves)
-        switched = [(atom, child) for atom, child in positive if atom not in done]
-        if len(switched) < _SWITCH_MIN:
-            switched = []
         if switched:
             table = {}
             for atom, child in switched:
@@ -226,7 +224,6 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
                 body: list[str] = []
                 functions.append((name, body))
                 emit(child, "  ", body)
-            done.update(table)
             atoms.update(table)
             lines += [
                 f"{indent}m = state & ms{len(switches)}",
@@ -236,9 +233,7 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
                 f"{indent} s{len(switches)}[low](state, found)",
             ]
             switches.append(table)
-        for (atom, value), child in children:
-            if value and atom in done:
-                continue
+        for (atom, value), child in rest:
             atoms.add(atom)
             lines.append(f"{indent}if {'' if value else 'not '}state & b{atom}:")
             emit(child, indent + " ", lines)
@@ -270,20 +265,58 @@ def _chunks(items: list, size: int) -> list[list]:
     return [items[i * len(items) // count : (i + 1) * len(items) // count] for i in range(count)]
 
 
-def _subset_table(leaves: list[tuple[int, tuple[int, ...]]]) -> dict[int, tuple[int, ...]]:
+def _subset_table(leaves: list[tuple[int, Node]]) -> dict[int, tuple[int, ...]]:
     """For every subset of the leaves' atoms, as a mask, the operators of those leaves in order."""
     table: dict[int, tuple[int, ...]] = {0: ()}
-    for atom, operators in leaves:
+    for atom, (operators, _) in leaves:
         bit = 1 << atom
         table.update({key | bit: ops + operators for key, ops in table.items()})
     return table
 
 
+def _arrange(children: list[tuple[Literal, Node]]) -> tuple[list, list, list]:
+    """A node's children as the walks visit them: the positive leaves, looked up in tables
+    (from ``_LEAF_TABLE_MIN`` of them, in tree order); the other positive children, from
+    ``_SWITCH_MIN`` of them, by atom (the switch takes the state's bits lowest first), both
+    as (atom, child); the rest in tree order, as (literal, child)."""
+    positive = [(atom, child) for (atom, value), child in children if value]
+    leaves = [(atom, child) for atom, child in positive if not child[1]]
+    if len(leaves) < _LEAF_TABLE_MIN:
+        leaves = []
+    tabled = {atom for atom, _ in leaves}
+    switched = sorted(((a, c) for a, c in positive if a not in tabled), key=lambda item: item[0])
+    if len(switched) < _SWITCH_MIN:
+        switched = []
+    done = tabled | {atom for atom, _ in switched}
+    rest = [(lit, child) for lit, child in children if not (lit[1] and lit[0] in done)]
+    return leaves, switched, rest
+
+
+def _visiting_order(children: list[tuple[Literal, Node]]) -> list[tuple[Literal, Node]]:
+    leaves, switched, rest = _arrange(children)
+    return [((atom, True), child) for atom, child in leaves + switched] + rest
+
+
+def listing_order(preconditions: Sequence[Sequence[Literal]]) -> list[int]:
+    """The operators in the order ``compile_applicable``'s function lists the applicable ones
+    (the same for every state): the belief search breaks ties by it on 0/1 beliefs, so that
+    it expands what the discrete search does."""
+    order: list[int] = []
+    stack = [build_tree(preconditions)]
+    while stack:
+        here, children = stack.pop()
+        order += here
+        stack += [child for _, child in reversed(_visiting_order(children))]
+    return order
+
+
 def _data_walk(root: Node) -> Callable[[int], list[int]]:
-    # A data node: (operators, [(mask, required truth, child), ...])
+    # A data node: (operators, [(mask, required truth, child), ...]), the children in reverse
+    # visiting order: the walk pushes the true ones on a stack and so lists them in order.
     def convert(node: Node) -> tuple:
         here, children = node
-        return here, [(1 << atom, value, convert(child)) for (atom, value), child in children]
+        ordered = reversed(_visiting_order(children))
+        return here, [(1 << atom, value, convert(child)) for (atom, value), child in ordered]
 
     stack_root = [convert(root)]
 

@@ -66,8 +66,9 @@ class Task:
     actions: tuple[Action, ...]
     axioms: tuple[Axiom, ...] = ()
     has_costs: bool = False  # the problem asks to minimise total-cost
-    # Sets of basic atoms no reachable state holds two of (from the grounder's invariants):
-    # the successor generator looks up many leaves of one such set in one table.  () is "unknown".
+    # Sets of basic atoms no state reachable from ``init`` holds two of (the grounder's
+    # invariants): a layout hint for the successor generator, which stays right on states
+    # that break them (a search from another initial state).  () is "unknown".
     mutex_groups: tuple[tuple[int, ...], ...] = ()
 
     @property

@@ -71,7 +71,8 @@ def test_compiled_and_data_walks_of_the_tree_agree(preconditions, state):
 @st.composite
 def _mutex_cases(draw):
     """Operators below a shared literal over many atoms of one mutex group, and states that
-    hold at most one atom of each group: the walk's lookup tables for one leaf per key."""
+    hold at most one atom of the group (the walk's tables with one leaf per key) or, now and
+    then, several (the walk falls back to the tree as data)."""
     group = list(range(1, draw(st.integers(10, 14))))
     others = list(range(group[-1] + 1, group[-1] + 6))
     hub = draw(st.sampled_from([0, *others]))
@@ -86,9 +87,11 @@ def _mutex_cases(draw):
             max_size=20,
         )
     )
-    held = draw(st.sampled_from([None, *group]))
+    # mostly at most one atom of the group, as in every reachable state; sometimes more, as
+    # a search from another initial state may meet
+    held = draw(st.sets(st.sampled_from(group), max_size=draw(st.sampled_from([1, 1, 1, 3]))))
     free = draw(st.sets(st.sampled_from([0, *others])))
-    state = sum(1 << atom for atom in free) | (1 << held if held is not None else 0)
+    state = sum(1 << atom for atom in free | held)
     return preconditions, (tuple(group),), state
 
 

@@ -158,9 +158,10 @@ def _tree_shape(root: Node) -> tuple[int, int]:
 def compile_applicable(
     preconditions: Sequence[Sequence[Literal]], mutex_groups: Sequence[Sequence[int]] = ()
 ) -> Callable[[int], list[int]]:
-    """A function from a state to the operators whose literals all hold, in tree order.
+    """A function from a state to the operators whose literals all hold, in ``listing_order``.
 
-    ``mutex_groups``: sets of atoms of which no state the function is called on holds two.
+    ``mutex_groups``: sets of atoms no state reachable from the initial state holds two of:
+    a hint for the layout; the function is right on every state.
     """
     longest = max((len(pres) for pres in preconditions), default=0)
     if sys.getrecursionlimit() < longest + 100:  # the tree is built and converted recursively
@@ -202,6 +203,7 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
     switches: list[dict[int, str]] = []  # bit -> the function of the child with that atom
     tables: list[dict[int, tuple[int, ...]]] = []  # state & mask -> operators of the leaves
     # (the mask of a table is the union of its keys)
+    single_atom_tables: list[int] = []
 
     def emit(node: Node, indent: str, lines: list[str]) -> None:
         here, children = node
@@ -210,8 +212,10 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
         leaves, switched, rest = _arrange(children)
         if leaves:
             if len(leaves) > _LEAF_CHUNK and exclusive([atom for atom, _ in leaves]):
-                # no state the function is called on holds two: its key has one bit or none
+                # keyed by the one atom of the group a state holds, or none; a state with two
+                # has no entry, and the walk as data answers it (see below)
                 here_tables = [{0: (), **{1 << atom: child[0] for atom, child in leaves}}]
+                single_atom_tables.append(len(tables))
             else:
                 here_tables = [_subset_table(chunk) for chunk in _chunks(leaves, _LEAF_CHUNK)]
             for table in here_tables:
@@ -240,7 +244,7 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
 
     root_lines: list[str] = []
     emit(root, "  ", root_lines)
-    source = ["def make(masks, tables):"]
+    source = ["def make(masks, tables, walk):"]
     source += [f" b{atom} = masks[{atom}]" for atom in sorted(atoms)]
     source += [f" ms{i} = {' | '.join(f'b{atom}' for atom in table)}" for i, table in enumerate(switches)]
     for i in range(len(tables)):
@@ -251,12 +255,26 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
         f" s{i} = {{" + ", ".join(f"b{atom}: {name}" for atom, name in table.items()) + "}"
         for i, table in enumerate(switches)
     ]
-    source += [" def applicable(state):", "  found = []", *root_lines]
+    source += [" def applicable(state):", "  found = []"]
+    if single_atom_tables:
+        # The groups hold on every state reachable from the task's initial state; a search
+        # from elsewhere (the SP baseline plans from a thresholded belief) may meet a state
+        # with two atoms of one, which a single-atom table has no key for.  try costs
+        # nothing until it catches.
+        source += [
+            "  try:",
+            *(" " + line for line in root_lines),
+            "  except KeyError:",
+            "   return walk(state)",
+        ]
+    else:
+        source += root_lines
     source += ["  return found", " return applicable"]
     namespace: dict = {}
     exec(compile("\n".join(source), "<successor generator>", "exec"), namespace)  # noqa: S102
     with_masks = [(table, reduce(or_, table)) for table in tables]
-    return namespace["make"]({atom: 1 << atom for atom in atoms}, with_masks)
+    walk = _data_walk(root) if single_atom_tables else None
+    return namespace["make"]({atom: 1 << atom for atom in atoms}, with_masks, walk)
 
 
 def _chunks(items: list, size: int) -> list[list]:

@@ -203,7 +203,7 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
     switches: list[dict[int, str]] = []  # bit -> the function of the child with that atom
     tables: list[dict[int, tuple[int, ...]]] = []  # state & mask -> operators of the leaves
     # (the mask of a table is the union of its keys)
-    single_atom_tables: list[int] = []
+    single_atom_tables: list[int] = []  # which tables are keyed by one atom (their fallback below)
 
     def emit(node: Node, indent: str, lines: list[str]) -> None:
         here, children = node

@@ -8,7 +8,7 @@ cannot hide behind a validator built on the same code.  It is meant for checking
 not for search; the one economy is that a quantifier binds its variables one at a time and
 tests each conjunct of its body as soon as the variables it reads are bound, so that
 ``(exists (?q ?m ?n) (and (activate ?p ?t) ...))`` fails before enumerating anything when
-``(activate ?p ?t)`` is false (optical-telegraphs p01's 28 steps: 9.5 s before, 0.5 s after).
+``(activate ?p ?t)`` is false (optical-telegraphs p01's 28 steps: 10 s before, 0.5 s after).
 """
 
 from __future__ import annotations

@@ -186,8 +186,8 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
     children whose bit is set are visited, each compiled into a function of its own
     (gripper's ``at-robby`` and ``free`` nodes have dozens of children of which one or two
     hold).  Measured on the applicable actions of 5000 random-walk states, against the
-    switch alone: blocks 1.3-1.6x, gripper 1.8-1.9x, logistics 1.7x, satellite 1.5x,
-    rovers 1.3x faster, none slower (docs/search.md).
+    switch alone (benchmarks/generators_ab.py): blocks 1.3-1.7x, gripper 2x, logistics
+    1.8x, satellite 1.5x, rovers 1.3x faster, none slower beyond noise (docs/search.md).
     """
     groups_of: dict[int, set[int]] = {}
     for group, members in enumerate(mutex_groups):
@@ -203,9 +203,10 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
     switches: list[dict[int, str]] = []  # bit -> the function of the child with that atom
     tables: list[dict[int, tuple[int, ...]]] = []  # state & mask -> operators of the leaves
     # (the mask of a table is the union of its keys)
-    single_atom_tables: list[int] = []  # which tables are keyed by one atom (their fallback below)
+    single_atom_table = False  # one is keyed by the one atom of a group a state holds
 
     def emit(node: Node, indent: str, lines: list[str]) -> None:
+        nonlocal single_atom_table
         here, children = node
         if here:
             lines.append(f"{indent}found += {here!r}")
@@ -215,7 +216,7 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
                 # keyed by the one atom of the group a state holds, or none; a state with two
                 # has no entry, and the walk as data answers it (see below)
                 here_tables = [{0: (), **{1 << atom: child[0] for atom, child in leaves}}]
-                single_atom_tables.append(len(tables))
+                single_atom_table = True
             else:
                 here_tables = [_subset_table(chunk) for chunk in _chunks(leaves, _LEAF_CHUNK)]
             for table in here_tables:
@@ -256,7 +257,7 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
         for i, table in enumerate(switches)
     ]
     source += [" def applicable(state):", "  found = []"]
-    if single_atom_tables:
+    if single_atom_table:
         # The groups hold on every state reachable from the task's initial state; a search
         # from elsewhere (the SP baseline plans from a thresholded belief) may meet a state
         # with two atoms of one, which a single-atom table has no key for.  try costs
@@ -273,7 +274,7 @@ def _compiled_walk(root: Node, mutex_groups: Sequence[Sequence[int]] = ()) -> Ca
     namespace: dict = {}
     exec(compile("\n".join(source), "<successor generator>", "exec"), namespace)  # noqa: S102
     with_masks = [(table, reduce(or_, table)) for table in tables]
-    walk = _data_walk(root) if single_atom_tables else None
+    walk = _data_walk(root) if single_atom_table else None
     return namespace["make"]({atom: 1 << atom for atom in atoms}, with_masks, walk)
 
 

@@ -41,10 +41,10 @@ from probplan.instantiate import (
     Instantiator,
     simplified_action,
 )
-from probplan.invariants import MutexCheck, find_invariants
+from probplan.invariants import MutexCheck, count_preserving, find_invariants
 from probplan.pddl import syntax as ast
 from probplan.reachability import CompiledRule, Exploration
-from probplan.task import Action, Axiom, ConditionalEffect, Task
+from probplan.task import Action, Axiom, ConditionalEffect, InvariantGroup, Task
 
 UNREACHABLE_GOAL: AtomKey = ("false@", ())  # stands for a goal that can never hold
 
@@ -67,15 +67,23 @@ def ground(
     uncertain: Iterable[ast.Atom] = (),
     *,
     prune_irrelevant: bool = True,
+    assume_invariants: bool = False,
     statistics: GroundingStatistics | None = None,
 ) -> Task:
-    """Ground a parsed and checked domain and problem into a compiled task."""
+    """Ground a parsed and checked domain and problem into a compiled task.
+
+    ``assume_invariants``: the initial state is known only as a belief (every possibly
+    true atom is in ``problem.init``), so the invariants that hold in it say nothing about
+    the real world; :attr:`Task.invariants` then lists every invariant the actions keep,
+    assumed to hold in the real state (the belief decoder's constraints).  Pruning is not
+    affected: it uses only the invariants that hold in ``problem.init``.
+    """
     # Grounding builds large acyclic structures: the cyclic collector's passes over the
     # growing heap would cost about a fifth of the time and find nothing.
     collecting = gc.isenabled()
     gc.disable()
     try:
-        return _ground(domain, problem, uncertain, prune_irrelevant, statistics)
+        return _ground(domain, problem, uncertain, prune_irrelevant, assume_invariants, statistics)
     finally:
         if collecting:
             gc.enable()
@@ -86,6 +94,7 @@ def _ground(
     problem: ast.Problem,
     uncertain: Iterable[ast.Atom],
     prune_irrelevant: bool,
+    assume_invariants: bool,
     statistics: GroundingStatistics | None,
 ) -> Task:
     stats = statistics or GroundingStatistics()
@@ -127,6 +136,9 @@ def _ground(
         actions = [a for a in actions if len(a.pre_pos) < 2 or not mutex.conflict(a.pre_pos)]
         if mutex.conflict(goal[0]):  # e.g. (on e a) and (clear a): proved unreachable at once
             goal = ((atoms.new(UNREACHABLE_GOAL),), ())
+    laws = find_invariants(normal, ()) if assume_invariants else invariants
+    law_check = (mutex if laws is invariants else MutexCheck(laws, atoms.keys)) if laws else None
+    preserving = [count_preserving(law, normal) for law in laws]
     stats.invariants = len(invariants)
     stats.actions_before_relevance = len(actions)
     clock.lap("invariants")
@@ -141,7 +153,16 @@ def _ground(
         atoms.ids[p][a] for p, a in uncertain_keys if a in atoms.ids.get(p, ())
     ]  # they stay atoms of the task even if nothing reads or changes them: a belief has them
     task = _number(
-        normal, atoms, actions, axioms, goal, certain_init, instantiator.layer, uncertain_ids, mutex
+        normal,
+        atoms,
+        actions,
+        axioms,
+        goal,
+        certain_init,
+        instantiator.layer,
+        uncertain_ids,
+        mutex,
+        (law_check, preserving) if law_check else None,
     )
     clock.lap("prune")
     return task
@@ -409,6 +430,7 @@ def _number(
     layer: dict[int, int],
     kept: Iterable[int] = (),
     mutex: MutexCheck | None = None,
+    laws: tuple[MutexCheck, list[bool]] | None = None,
 ) -> Task:
     heads = {ax.head for ax in axioms}
     used: set[int] = set(goal[0]) | set(goal[1]) | set(kept)
@@ -450,6 +472,12 @@ def _number(
         )
         for a in actions
     )
+    instances = mutex.instances(basic) if mutex else {}
+    law_instances = instances if laws and laws[0] is mutex else laws[0].instances(basic) if laws else {}
+    invariant_groups = tuple(
+        InvariantGroup(ids(members), invariant, laws[1][invariant])
+        for (invariant, _), members in law_instances.items()
+    )
     task_axioms = sorted(
         (Axiom(number[ax.head], ids(ax.body_pos), ids(ax.body_neg), layer.get(ax.head, 0)) for ax in axioms),
         key=lambda ax: ax.layer,
@@ -465,5 +493,6 @@ def _number(
         actions=task_actions,
         axioms=tuple(task_axioms),
         has_costs=normal.has_costs,
-        mutex_groups=tuple(ids(group) for group in mutex.groups(basic)) if mutex else (),
+        mutex_groups=tuple(ids(group) for group in instances.values() if len(group) > 1),
+        invariants=invariant_groups,
     )

@@ -54,6 +54,7 @@ class _Schema:
     adds: tuple[nz.Literal, ...]
     dels: tuple[nz.Literal, ...]  # unconditional deletes, as positive literals
     unsure_adds: tuple[nz.Literal, ...]  # conditional or universally quantified adds
+    unsure_dels: tuple[nz.Literal, ...]  # conditional or universally quantified deletes
 
 
 def find_invariants(normal: nz.NormalTask, init: Iterable[tuple[str, tuple[str, ...]]]) -> list[Invariant]:
@@ -87,6 +88,34 @@ def find_invariants(normal: nz.NormalTask, init: Iterable[tuple[str, tuple[str, 
     return [inv for inv in found if _holds_initially(inv, init_atoms) and not _trivial(inv)]
 
 
+def count_preserving(invariant: Invariant, normal: nz.NormalTask) -> bool:
+    """Whether no action changes the number of true atoms of any instance of ``invariant``.
+
+    Every instance then holds the same number of atoms, 0 or 1, in every reachable state:
+    an "exactly one" group stays one (Fast Downward's translator calls such a group
+    exactly-one when the initial state has one of its atoms).  Checked syntactically and
+    conservatively: each deleted atom of the invariant must be a precondition (so it was
+    true) and be matched by an added atom of the same instance that was not (so one comes
+    for the one that goes); a conditional delete, or a delete of an atom the precondition
+    does not assert, makes the answer no.  The balance check that found the invariant
+    already matches every add with a deleted precondition atom.
+    """
+    parts = {p.predicate: p for p in invariant}
+    for schema in map(_schema, normal.actions):
+        if any(d.predicate in parts for d in schema.unsure_dels):
+            return False
+        fresh = [a for a in schema.adds if a.predicate in parts and a not in schema.pre]
+        keys = [parts[a.predicate].parameters(a.args) for a in fresh]
+        for d in schema.dels:
+            if d.predicate not in parts or d in schema.adds:
+                continue  # added too: PDDL's add wins, the atom stays true
+            key = parts[d.predicate].parameters(d.args)
+            if d not in schema.pre or key not in keys:
+                return False
+            keys.remove(key)
+    return True
+
+
 def mutex_keys(invariants: list[Invariant]) -> dict[str, list[tuple[int, tuple[int, ...]]]]:
     """For each predicate, the (invariant, parameter positions) its atoms belong to."""
     by_predicate: dict[str, list[tuple[int, tuple[int, ...]]]] = {}
@@ -115,13 +144,17 @@ class MutexCheck:
             self._instances[atom] = instances
         return instances
 
-    def groups(self, atoms: Iterable[int]) -> list[list[int]]:
-        """The atoms of each invariant instance, where it has two or more of ``atoms``."""
+    def instances(self, atoms: Iterable[int]) -> dict[tuple[int, tuple[str, ...]], list[int]]:
+        """The atoms of ``atoms`` in each invariant instance, keyed (invariant, parameters)."""
         members: dict[tuple, list[int]] = {}
         for atom in atoms:
             for instance in self._of(atom):
                 members.setdefault(instance, []).append(atom)
-        return [group for group in members.values() if len(group) > 1]
+        return members
+
+    def groups(self, atoms: Iterable[int]) -> list[list[int]]:
+        """The atoms of each invariant instance, where it has two or more of ``atoms``."""
+        return [group for group in self.instances(atoms).values() if len(group) > 1]
 
     def conflict(self, atoms: Iterable[int]) -> bool:
         seen: set[tuple] = set()
@@ -276,7 +309,7 @@ def _schema(action: nz.ActionSchema) -> _Schema:
         for c in conjuncts
         if isinstance(c, nz.Literal) and c.negated and c.predicate == EQUALITY and c.args[0] != c.args[1]
     )
-    adds, dels, unsure = [], [], []
+    adds, dels, unsure, unsure_dels = [], [], [], []
     for effect in action.effects:
         if effect.unconditional:
             if effect.literal.negated:
@@ -285,7 +318,9 @@ def _schema(action: nz.ActionSchema) -> _Schema:
                 adds.append(effect.literal)
         elif not effect.literal.negated:
             unsure.append(effect.literal)
-    return _Schema(positive, distinct, tuple(adds), tuple(dels), tuple(unsure))
+        else:
+            unsure_dels.append(effect.literal.negate())
+    return _Schema(positive, distinct, tuple(adds), tuple(dels), tuple(unsure), tuple(unsure_dels))
 
 
 def _fluent_predicates(normal: nz.NormalTask) -> set[str]:

@@ -152,6 +152,9 @@ def ground_json_problem(
         classical if crisp else dataclasses.replace(classical, goal=ast.TRUE),
         uncertain=problem.uncertain(),
         prune_irrelevant=prune_irrelevant and crisp,
+        # a soft initial state is a belief: the invariants of the real state are the laws
+        # the actions keep, whether or not every possibly true atom satisfies them
+        assume_invariants=not crisp,
     )
     return belief_problem(task, problem)
 

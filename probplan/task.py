@@ -55,6 +55,22 @@ class Axiom:
 
 
 @dataclass(frozen=True)
+class InvariantGroup:
+    """One instance of a lifted mutex invariant: no valid state holds two of ``atoms``.
+
+    ``invariant`` numbers the lifted invariant the group is an instance of (the groups of
+    one invariant follow one law, e.g. "each block has exactly one thing on it, is clear or
+    is held"); ``count_preserving`` says that no action changes how many of the atoms are
+    true, so a group that holds exactly one atom in some state does so in every state
+    reached from it.  The belief decoder reads these (docs/belief.md).
+    """
+
+    atoms: tuple[int, ...]
+    invariant: int
+    count_preserving: bool
+
+
+@dataclass(frozen=True)
 class Task:
     name: str
     domain_name: str
@@ -70,6 +86,10 @@ class Task:
     # invariants): a layout hint for the successor generator, which stays right on states
     # that break them (a search from another initial state).  () is "unknown".
     mutex_groups: tuple[tuple[int, ...], ...] = ()
+    # Every instance of the invariants (singletons too) over the basic atoms.  For a PDDL
+    # problem they hold in the initial state; for a belief problem (grounded with
+    # ``assume_invariants``) they are the laws the actions keep, assumed of the real world.
+    invariants: tuple[InvariantGroup, ...] = ()
 
     @property
     def num_atoms(self) -> int:

@@ -30,6 +30,10 @@ FIGURE_3B = BLOCKS / "figure3b-on-e-a-and-clear-a.json"
 
 
 def solve(capsys, domain: Path, problem: Path, *options: str) -> tuple[int, dict]:
+    """``probplan solve --json``; these are the Continuous Planner's tests: --method cp
+    unless the options choose (the default method is mpv)."""
+    if not {"--method", "--discretize"}.intersection(options):
+        options = ("--method", "cp", *options)
     code = main(["solve", str(domain / "domain.pddl"), str(problem), "--json", *options])
     return code, json.loads(capsys.readouterr().out)
 

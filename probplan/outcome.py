@@ -16,6 +16,7 @@ from probplan import errors
 
 class Status(str, Enum):
     SOLVED = "solved"
+    CLOSEST = "closest"  # belief planning: a plan to the closest belief, the goal test unmet
     UNSOLVABLE = "unsolvable"  # a complete search exhausted the reachable space
     UNSOLVED = "unsolved"  # an incomplete search gave up without a proof
     TIMEOUT = "timeout"
@@ -27,9 +28,14 @@ class Status(str, Enum):
     def exit_code(self) -> int:
         return _EXIT_CODES[self]
 
+    @property
+    def has_plan(self) -> bool:
+        return self in (Status.SOLVED, Status.CLOSEST)
+
 
 _EXIT_CODES = {
     Status.SOLVED: errors.EXIT_SOLVED,
+    Status.CLOSEST: errors.EXIT_SOLVED,  # a plan, as the paper's planner returns it
     Status.UNSOLVABLE: errors.EXIT_UNSOLVABLE,
     Status.UNSOLVED: errors.EXIT_UNSOLVED_INCOMPLETE,
     Status.TIMEOUT: errors.EXIT_OUT_OF_TIME,

@@ -49,7 +49,7 @@ def belief_of(domain_dir: Path, problem: Path):
 
 def test_figure_3a_cp_stacks_h_on_g_which_the_thresholded_goal_misses(capsys):
     code, cp = solve(capsys, BLOCKS, FIGURE_3A)
-    assert code == 0 and cp["status"] == "solved"
+    assert code == 0 and cp["status"] == "closest"  # a plan; the goal test is not met
     assert "(stack h g)" in cp["plan"]
     code, sp = solve(capsys, BLOCKS, FIGURE_3A, "--discretize", "0.5")
     assert code == 0 and "(stack h g)" not in sp["plan"]
@@ -240,9 +240,10 @@ def test_plain_output_is_the_plan_and_the_cost_line(capsys, tmp_path):
 
 
 def test_classical_options_are_refused_for_the_belief_planner(capsys):
-    code = main(["solve", str(BLOCKS / "domain.pddl"), str(FIGURE_3A), "--heuristic", "hff"])
+    cp = ["--method", "cp"]
+    code = main(["solve", str(BLOCKS / "domain.pddl"), str(FIGURE_3A), "--heuristic", "hff", *cp])
     assert code == EXIT_INPUT_ERROR and "--discretize" in capsys.readouterr().err
-    code = main(["solve", str(BLOCKS / "domain.pddl"), str(FIGURE_3A), "--search", "lazy-gbfs"])
+    code = main(["solve", str(BLOCKS / "domain.pddl"), str(FIGURE_3A), "--search", "lazy-gbfs", *cp])
     assert code == EXIT_INPUT_ERROR and "no search lazy-gbfs" in capsys.readouterr().err
     assert (
         main(

@@ -1,13 +1,15 @@
-"""``probplan solve DOMAIN PROBLEM.json``: the belief planner, or the SP baseline.
+"""``probplan solve DOMAIN PROBLEM.json``: plan on a belief, with one of four methods.
 
 ``probplan.commands.solve`` owns the command line; it adds the options below
-(:func:`add_arguments`) and hands a ``.json`` problem to :func:`run_solve`.  Without
-``--discretize`` the Continuous Planner searches in belief space; with ``--discretize T``
-the probabilities are thresholded into a classical problem and the discrete search plans
-for it — the paper's SP baseline, which fails (exit 11) when the thresholded state or goal
-is invalid.  Either way the plan is then attempted on the belief, and the ``belief`` object
-of ``--json`` says how close it gets: the final distance to the goal distribution and the
-probability that every goal atom takes its wanted value.
+(:func:`add_arguments`) and hands a ``.json`` problem to :func:`run_solve`.  ``--method``
+picks the planner (probplan/belief/methods.py): ``mpv`` (the default: decode the most
+probable valid state and goal, plan classically), ``robust`` (the most successful of the
+plans for the most probable readings), ``cp`` (the paper's Continuous Planner) or ``sp``
+(the paper's baseline: threshold, then plan classically; ``--discretize T`` is SP at
+threshold T).  Whatever the method, the plan is then attempted on the belief, and the
+``belief`` object of ``--json`` says how close it gets (the final distance to the goal
+distribution, the goal test) and how likely it is to succeed (the fraction of valid states
+drawn from the belief from which it reaches the most probable valid goal).
 """
 
 from __future__ import annotations
@@ -17,15 +19,29 @@ import dataclasses
 import sys
 from typing import TYPE_CHECKING, Any
 
-from probplan.belief.options import ALGORITHMS, DEFAULT_ALGORITHM, DISTANCE_NAMES, BeliefSearchOptions
+from probplan.belief.options import (
+    ALGORITHMS,
+    DEFAULT_ALGORITHM,
+    DEFAULT_METHOD,
+    DISTANCE_NAMES,
+    METHODS,
+    BeliefSearchOptions,
+)
 from probplan.errors import InputError
 
 if TYPE_CHECKING:  # the planner is imported when it runs: `probplan solve x.pddl` never pays
+    from probplan.belief.methods import MethodOptions
     from probplan.belief.model import BeliefModel
     from probplan.jsonproblem import BeliefProblem
     from probplan.outcome import SearchResult
 
 _DEFAULTS = BeliefSearchOptions()
+
+
+class _METHOD_DEFAULTS:  # probplan.belief.methods.MethodOptions's, without importing numpy
+    samples = 32
+    readings = 8
+    candidates = 4
 
 
 def _probability(text: str) -> float:
@@ -61,6 +77,37 @@ def _at_least(minimum: int):
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("probabilistic (.json) problems (docs/belief.md)")
+    group.add_argument(
+        "--method",
+        choices=METHODS,
+        default=None,
+        help=f"how to plan on the belief (default {DEFAULT_METHOD}): mpv decodes the most probable "
+        "valid state and goal and plans classically, robust keeps the most successful of the plans "
+        "for the most probable readings, cp is the paper's Continuous Planner, sp thresholds at 0.5",
+    )
+    group.add_argument(
+        "--samples",
+        type=_at_least(0),
+        default=_METHOD_DEFAULTS.samples,
+        metavar="N",
+        help="valid states drawn from the belief to estimate a plan's success probability "
+        f"(default {_METHOD_DEFAULTS.samples}; 0: none)",
+    )
+    group.add_argument(
+        "--readings",
+        type=_at_least(1),
+        default=_METHOD_DEFAULTS.readings,
+        metavar="K",
+        help="mpv, robust: most probable valid readings tried when a goal cannot be reached "
+        f"(default {_METHOD_DEFAULTS.readings})",
+    )
+    group.add_argument(
+        "--candidates",
+        type=_at_least(1),
+        default=_METHOD_DEFAULTS.candidates,
+        metavar="K",
+        help=f"robust: plans compared (default {_METHOD_DEFAULTS.candidates})",
+    )
     group.add_argument(
         "--discretize",
         type=_probability,
@@ -114,43 +161,105 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run_solve(args: argparse.Namespace) -> int:
     from probplan.api import warn_requirements
     from probplan.belief.model import compile_model
-    from probplan.belief.search import search
     from probplan.commands.report import StageTimes, to_stderr
     from probplan.jsonproblem import ground_json_problem, load_json_problem
-    from probplan.outcome import Limits, SearchResult, Status
+    from probplan.outcome import Limits
     from probplan.pddl.parser import load_domain
 
     limits = Limits.from_seconds(args.time_limit)
     times = StageTimes()
-    if args.discretize is None:
-        options = _options(args)  # before any work: a bad combination fails at once
+    method = _method(args)
+    options = _method_options(args, method)  # before any work: a bad combination fails at once
     with times.stage("parse"):
         domain = load_domain(args.domain)
         problem = load_json_problem(args.problem, domain)
     warn_requirements(None if args.quiet else to_stderr(), domain)
     with times.stage("ground"):
         # the SP plan is attempted on the belief afterwards: keep every applicable action
-        belief = ground_json_problem(domain, problem, prune_irrelevant=args.discretize is None)
+        belief = ground_json_problem(domain, problem, prune_irrelevant=method != "sp")
         model = compile_model(belief.task)
+    if method == "sp":
+        threshold = 0.5 if args.discretize is None else args.discretize
+        return _run_discretized(args, threshold, domain, problem, belief, model, options, limits, times)
+    return _run_method(args, method, belief, model, options, limits, times)
+
+
+def _method(args: argparse.Namespace) -> str:
     if args.discretize is not None:
-        return _run_discretized(args, domain, problem, belief, model, limits, times)
+        if args.method not in (None, "sp"):
+            raise InputError(
+                f"--discretize is the sp method's threshold; it does not apply to --method {args.method}"
+            )
+        return "sp"
+    return args.method or DEFAULT_METHOD
+
+
+def _method_options(args: argparse.Namespace, method: str) -> MethodOptions:
+    from probplan.belief.methods import MethodOptions
+    from probplan.search import DEFAULT_SEARCH, SEARCHES
+
+    if method == "cp":
+        return MethodOptions(belief_search=_options(args), samples=args.samples)
+    if args.search is not None and args.search not in SEARCHES:
+        raise InputError(
+            f"--method {method} plans classically: no search {args.search}; it offers {', '.join(SEARCHES)}"
+        )
+    return MethodOptions(
+        classical_search=args.search or DEFAULT_SEARCH,
+        classical_heuristic=args.heuristic,
+        readings=args.readings,
+        candidates=args.candidates,
+        samples=args.samples,
+    )
+
+
+def _run_method(args, method, belief, model, options, limits, times) -> int:
+    from probplan.belief.methods import plan_on_belief
+    from probplan.commands.report import to_stderr
+    from probplan.outcome import SearchResult, Status
+
     progress = None if args.quiet else to_stderr("; ")
     try:
         with times.stage("search"):
-            result = search(
-                model,
-                belief.goal,
-                belief.initial,
-                options,
-                limits,
-                crisp=belief.is_crisp,
-                progress=progress,
+            answer = plan_on_belief(
+                model, belief.goal, belief.initial, method, options, limits, progress=progress
             )
     except MemoryError:
-        result = SearchResult(Status.OUT_OF_MEMORY, statistics={"stopped": "limit"})
-    report = _belief_report(model, belief, result.plan, options.distance, options.tolerance)
-    report["stopped"] = result.statistics["stopped"]  # goal, patience, exhausted or limit
+        result = SearchResult(Status.OUT_OF_MEMORY)
+        return _emit(args, belief, result, times, {"method": method, "reason": "out of memory"})
+    result = SearchResult(
+        Status(answer.status),
+        answer.plan,
+        None if answer.plan is None else int(model.costs[list(answer.plan)].sum()),
+        answer.expanded,
+        answer.generated,
+    )
+    report: dict[str, Any] = {"method": method, "reason": answer.reason}
+    search = options.belief_search
+    figures = _belief_report(model, belief, answer.plan, search.distance, search.tolerance)
+    if answer.plan is None:  # where the belief starts; nothing was attempted
+        figures = {k: v for k, v in figures.items() if k.startswith("initial_") or k == "distance"}
+    report |= figures
+    report["success_probability"] = answer.success_probability
+    report["samples"] = options.samples
+    if answer.reading is not None:
+        report["reading"] = _reading_report(belief, answer.reading)
+    if "stopped" in answer.statistics:
+        report["stopped"] = answer.statistics["stopped"]  # cp: goal, patience, exhausted or limit
     return _emit(args, belief, result, times, report)
+
+
+def _reading_report(belief: BeliefProblem, reading) -> dict[str, Any]:
+    """The decoded pair: the state's true atoms, the goal's wanted values."""
+    import numpy as np
+
+    goal = belief.goal
+    return {
+        "state": list(reading.state_atoms(belief.task)),
+        "goal": {goal.atoms[j]: bool(reading.goal[j]) for j in range(len(goal.atoms))},
+        "log_probability": reading.log_probability,
+        "goal_changed": [goal.atoms[j] for j in np.flatnonzero(reading.goal != goal.wanted)],
+    }
 
 
 def _options(args: argparse.Namespace) -> BeliefSearchOptions:
@@ -178,13 +287,17 @@ def _options(args: argparse.Namespace) -> BeliefSearchOptions:
     )
 
 
-def _run_discretized(args, domain, problem, belief, model, limits, times) -> int:
+def _run_discretized(args, threshold, domain, problem, belief, model, options, limits, times) -> int:
+    import numpy as np
+
+    from probplan.belief.decode import broken_groups
+    from probplan.belief.methods import describe_broken
     from probplan.ground import ground
     from probplan.search import DEFAULT_SEARCH, DEFAULT_WEIGHT
     from probplan.search import plan as classical_plan
 
     with times.stage("ground"):
-        task = ground(domain, problem.classical(args.discretize))
+        task = ground(domain, problem.classical(threshold))
     with times.stage("search"):
         result = classical_plan(
             task,
@@ -198,9 +311,35 @@ def _run_discretized(args, domain, problem, belief, model, limits, times) -> int
     if result.plan is not None:  # the same actions in the belief task (absent: never applicable)
         index = {a.name: i for i, a in enumerate(belief.task.actions)}
         plan = tuple(index.get(task.actions[i].name, -1) for i in result.plan)
-    report = _belief_report(model, belief, plan, args.distance, args.goal_tolerance)
-    report["discretize"] = args.discretize
+    report: dict[str, Any] = {"method": "sp", "discretize": threshold}
+    goal = belief.goal
+    wanted = np.zeros(belief.task.num_basic, dtype=bool)
+    inside = goal.index >= 0
+    wanted[goal.index[inside][goal.target[inside] >= threshold]] = True
+    broken = broken_groups(belief.task, wanted)
+    if plan is None:
+        report["reason"] = (
+            "the thresholded goal " + describe_broken(belief.task, broken[0])
+            if broken
+            else f"no plan for the thresholded problem ({result.status.value})"
+        )
+    else:
+        report["reason"] = "a plan for the thresholded problem"
+        report |= _belief_report(model, belief, plan, args.distance, args.goal_tolerance)
+        report["success_probability"] = _success(model, belief, plan, options)
+        report["samples"] = options.samples
     return _emit(args, belief, result, times, report, task=task)
+
+
+def _success(model, belief, plan, options) -> float | None:
+    """The success probability of a plan found without decoding (None without HiGHS)."""
+    from probplan.belief.methods import estimated_success
+    from probplan.errors import UnsupportedFeature
+
+    try:
+        return estimated_success(model, belief.goal, belief.initial, plan, options)
+    except UnsupportedFeature:
+        return None
 
 
 def _belief_report(
@@ -251,11 +390,38 @@ def _emit(args, belief, result: SearchResult, times, report, task=None) -> int:
     )
     if not args.quiet and not args.json:
         sys.stdout.flush()  # the plan first, then what it does to the belief
-        print(
+        for line in _summary(report):
+            print(line, file=sys.stderr)
+    return code
+
+
+def _summary(report: dict[str, Any]) -> list[str]:
+    """The ``; belief: ...`` lines of the plain output (docs/belief.md)."""
+    lines = [f"; belief: method {report['method']}: {report['reason']}"]
+    if "final_distance" in report:
+        lines.append(
             f"; belief: {report['distance']} distance {report['initial_distance']:.4f} -> "
             f"{report['final_distance']:.4f}, goal probability "
             f"{report['initial_goal_probability']:.4g} -> {report['goal_probability']:.4g}, "
-            f"goal test {'passed' if report['goal_test'] else 'not passed'}",
-            file=sys.stderr,
+            f"goal test {'passed' if report['goal_test'] else 'not passed'}"
         )
-    return code
+        if report["violated"]:
+            atoms = ", ".join(f"{atom} {p:.2f}" for atom, p in list(report["violated"].items())[:8])
+            more = len(report["violated"]) - 8
+            lines.append(
+                f"; belief: goal atoms off their wanted value: {atoms}"
+                + (f" and {more} more" if more > 0 else "")
+            )
+    success = report.get("success_probability")
+    if success is not None:
+        lines.append(
+            f"; belief: success probability {success:.2f} (from {report['samples']} valid states "
+            "drawn from the belief, to the most probable valid goal)"
+        )
+    changed = report.get("reading", {}).get("goal_changed")
+    if changed:
+        lines.append(
+            f"; belief: the decoded goal corrects {', '.join(changed[:8])}"
+            + (" ..." if len(changed) > 8 else "")
+        )
+    return lines

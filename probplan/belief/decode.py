@@ -13,7 +13,8 @@ module finds the most probable state that obeys them, and the most probable goal
               Σ_{j ∈ G} y_j = Σ_{i ∈ G} x_i for count-preserving G (no plan changes the count)
 
 with x the state's atoms, y the goal's (an unlisted atom of a group that has a goal atom
-weighs as in the initial belief: the goal says nothing about it, the belief does).  Σ logit · x is log P(x) up to a constant, so the optimum is the most
+weighs as in the initial belief: the goal says nothing about it, the belief does).
+Σ logit · x is log P(x) up to a constant, so the optimum is the most
 probable pair; it is solved exactly, as an integer program, by HiGHS (``highspy``, the
 ``decode`` extra: docs/belief.md has the measurements that chose it).  Probabilities are
 clipped to [1e-9, 1 − 1e-9], so a belief that is certain of an impossible state is read

@@ -31,13 +31,11 @@ import numpy as np
 from probplan.belief.decode import Decoder, Reading, broken_groups
 from probplan.belief.goal import GoalDistribution
 from probplan.belief.model import BeliefModel
-from probplan.belief.options import BeliefSearchOptions
+from probplan.belief.options import DEFAULT_METHOD, METHODS, BeliefSearchOptions
 from probplan.belief.search import search as belief_search
 from probplan.outcome import Limits, Status
 from probplan.task import Task
 
-METHODS = ("robust", "mpv", "cp", "sp")
-DEFAULT_METHOD = "robust"
 THRESHOLD = 0.5
 
 
@@ -87,13 +85,25 @@ def plan_on_belief(
     initial = np.asarray(initial, dtype=np.float64)
     answer = _PLANNERS[method](model, goal, initial, options, limits, progress)
     if answer.plan is not None and options.samples > 0 and answer.success_probability is None:
-        decoder = Decoder(model.task, initial, goal)
-        target = goal_literals(model.task, goal, decoder.best().goal)
-        states = _draws(decoder, options)
-        answer = dataclasses.replace(
-            answer, success_probability=success_probability(model.task, answer.plan, states, target)
-        )
+        success = estimated_success(model, goal, initial, answer.plan, options)
+        answer = dataclasses.replace(answer, success_probability=success)
     return answer
+
+
+def estimated_success(
+    model: BeliefModel,
+    goal: GoalDistribution,
+    initial: np.ndarray,
+    plan: tuple[int, ...],
+    options: MethodOptions,
+) -> float | None:
+    """The share of ``options.samples`` valid states drawn from the belief from which the
+    attempted plan reaches the most probable valid goal (None when ``samples`` is 0)."""
+    if options.samples <= 0:
+        return None
+    decoder = Decoder(model.task, initial, goal)
+    target = goal_literals(model.task, goal, decoder.best().goal)
+    return success_probability(model.task, plan, _draws(decoder, options), target)
 
 
 # --- the methods -----------------------------------------------------------------------------
@@ -310,9 +320,13 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
             break
         tried += 1
         goal_pos, goal_neg = goal_literals(task, goal, reading.goal)
-        result = _classical_plan(
-            _classical(task, reading.state, goal_pos, goal_neg), budget, limits, progress
-        )
+        result = _classical_plan(_classical(task, reading.state, goal_pos, goal_neg), budget, limits, None)
+        if progress is not None:
+            found = "no plan" if result.plan is None else f"a plan of {len(result.plan)} steps"
+            progress(
+                f"reading {tried} (log probability {reading.log_probability:.2f}): {found}, "
+                f"{result.expanded} expansions"
+            )
         if result.plan is not None or result.status is Status.TIMEOUT:
             yield tried, reading, result
             if budget is options:
@@ -324,7 +338,10 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
 def _reading_reason(tried: int) -> str:
     if tried == 1:
         return "a plan for the most probable valid reading of the belief and goal"
-    return f"a plan for the valid reading {tried} in order of probability (the {tried - 1} more probable unreachable)"
+    return (
+        f"a plan for the valid reading {tried} in order of probability "
+        f"(the {tried - 1} more probable unreachable)"
+    )
 
 
 def _no_reading(tried: int, options: MethodOptions, method: str = "mpv") -> BeliefAnswer:
@@ -345,7 +362,8 @@ def _classical_failure(result) -> str:
 
 def describe_broken(task: Task, group) -> str:
     """'holds (on e a) and (clear a), but no valid state holds two of {...}'."""
-    return f"breaks an invariant: no valid state holds two of {{{', '.join(task.atoms[a] for a in group.atoms)}}}"
+    atoms = ", ".join(task.atoms[a] for a in group.atoms)
+    return f"breaks an invariant: no valid state holds two of {{{atoms}}}"
 
 
 # --- success probability ---------------------------------------------------------------------

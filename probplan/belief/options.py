@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 from probplan.search import DEFAULT_WEIGHT
 
+METHODS = ("mpv", "robust", "cp", "sp")  # probplan/belief/methods.py; the first is the default
+DEFAULT_METHOD = METHODS[0]
 ALGORITHMS = ("astar", "wastar", "gbfs", "ucs", "bfs")
 DEFAULT_ALGORITHM = "astar"
 DISTANCE_NAMES = ("l1", "kl", "goal-probability")

@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from probplan.outcome import SearchResult, Status
+from probplan.outcome import SearchResult
 from probplan.task import Task
 
 
@@ -65,7 +65,7 @@ def emit(
     extra: dict[str, Any] | None = None,
 ) -> int:
     """Print the outcome per the contract and return the exit code."""
-    solved = result.status is Status.SOLVED and result.plan is not None and task is not None
+    solved = result.status.has_plan and result.plan is not None and task is not None
     text = plan_text(task, result.plan, result.cost or 0) if solved else None  # type: ignore[arg-type]
     if text is not None and plan_file:
         Path(plan_file).write_text(text)

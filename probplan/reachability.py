@@ -9,9 +9,13 @@ exactly when the last of its facts is processed, and never twice for one trigger
 For speed each (rule, triggering atom) pair is compiled once into a Python function of
 nested loops over hash indices, with the join order chosen by selectivity: atoms whose
 arguments are all bound first (pure lookups), then those with the most bound arguments,
-smaller static relations before larger ones.  Filters (equality, negated static atoms)
-run as soon as their variables are bound.  Facts and indices keep insertion order, so the
-exploration order — and with it the numbering of the task — is the same on every run.
+smaller static relations before larger ones.  An atom whose arguments are all bound is a
+membership test, not a loop.  Filters (equality, negated static atoms) run as soon as their
+variables are bound.  CPython compiles at most 20 nested blocks in a function, so a join
+of more loops than ``_LOOPS_PER_FUNCTION`` continues in a generated helper function that
+receives the bound variables (IPC domains have actions of 20 and more precondition atoms).
+Facts and indices keep insertion order, so the exploration order — and with it the
+numbering of the task — is the same on every run.
 """
 
 from __future__ import annotations
@@ -26,6 +30,10 @@ from probplan.pddl.syntax import EQUALITY
 Fact = tuple[str, ...]
 _COMPILED: dict[str, object] = {}  # generated join source -> compiled code, for every grounding
 Handler = Callable[[tuple[str, ...]], None]
+# Nested loops per generated function: CPython refuses more than 20 nested blocks
+# ("too many statically nested blocks"); a longer join goes on in a helper function,
+# which costs one call per partial binding that reaches it.
+_LOOPS_PER_FUNCTION = 16
 
 
 @dataclass(frozen=True)
@@ -172,6 +180,7 @@ class Exploration:
         else:
             lines.append("def trigger(fact):")
         depth = 1
+        loops = 0  # in the function being generated
         skip = "return"
         for step, i in enumerate(order):
             atom = rule.atoms[i]
@@ -186,9 +195,21 @@ class Exploration:
                 namespace[index_name] = self._index(atom.predicate, key_positions)
                 keys = [term(atom.args[j]) for j in key_positions]
                 key = keys[0] if len(keys) == 1 else "(" + "".join(f"{k}, " for k in keys) + ")"
+                if len(key_positions) == len(atom.args):  # facts are unique: at most one matches
+                    lines.append(f"{indent * depth}if {key} not in {index_name}: {skip}")
+                    emit_filters()
+                    continue
+                if loops == _LOOPS_PER_FUNCTION:
+                    helper = f"join{len(namespace)}"
+                    namespace[helper] = None  # reserves the name; exec defines it
+                    variables = ", ".join(bound.values())
+                    lines.append(f"{indent * depth}{helper}({variables})")
+                    lines.append(f"def {helper}({variables}):")
+                    depth, loops, skip = 1, 0, "return"
                 fact_name = f"f{step}"
                 lines.append(f"{indent * depth}for {fact_name} in {index_name}.get({key}, ()):")
                 depth += 1
+                loops += 1
                 skip = "continue"
             checks = []
             for j, arg in enumerate(atom.args):

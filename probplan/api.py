@@ -7,15 +7,21 @@
     >>> len(task.actions), task.atoms[0]
     (18, '(clear a)')
 
+Belief planning needs no files: :func:`belief_problem` builds a problem from a domain and
+dicts of atom probabilities, :func:`plan_belief` plans on it with any method,
+:func:`decode_belief` reads its most probable valid state and goal, :func:`attempt_plan`
+gives the belief after every step of a plan (docs/belief.md).
+
 Every function raises :class:`probplan.errors.InputError` (or ``UnsupportedFeature``) with
 file, line and column for bad input; nothing here prints or exits.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from probplan.commands.report import StageTimes
 from probplan.ground import GroundingStatistics, ground  # ground is re-exported
@@ -24,10 +30,27 @@ from probplan.pddl.parser import load_domain, load_problem
 from probplan.task import Task
 
 if TYPE_CHECKING:  # the validator and plan files load when first used: start-up counts
+    import numpy as np
+
+    from probplan.belief.decode import Reading
+    from probplan.jsonproblem import BeliefProblem
     from probplan.pddl.plan import PlanStep
     from probplan.validate import Validation
 
-__all__ = ["load", "ground", "load_task", "warn_requirements", "load_plan", "validate", "Task"]
+__all__ = [
+    "load",
+    "ground",
+    "load_task",
+    "warn_requirements",
+    "load_plan",
+    "validate",
+    "Task",
+    "belief_problem",
+    "plan_belief",
+    "decode_belief",
+    "attempt_plan",
+    "BeliefPlan",
+]
 
 
 def load(domain_path: str | Path, problem_path: str | Path) -> tuple[ast.Domain, ast.Problem]:
@@ -93,3 +116,120 @@ def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable) -> Valida
 
     steps = [parse_plan(step, "<plan>")[0] if isinstance(step, str) else step for step in plan]
     return _validate(domain, problem, steps)
+
+
+# --- belief planning -------------------------------------------------------------------------
+
+Probabilities = Mapping[str, float] | tuple[Sequence[str], "np.ndarray"]
+"""Atom → probability, or (atoms, an array of their probabilities)."""
+
+
+def belief_problem(
+    domain: ast.Domain | str | Path,
+    objects: Mapping[str, str] | Sequence[str],
+    init: Probabilities,
+    goal: Probabilities,
+    *,
+    name: str = "belief",
+) -> BeliefProblem:
+    """A grounded belief problem from a domain (parsed, or its file) and probabilities.
+
+    The arguments are the JSON problem format's sections (docs/belief.md) and are checked
+    the same way: an unknown atom or a probability outside [0, 1] is an ``InputError``
+    naming the section and the key (its location is in the JSON text built from them).
+    """
+    import json
+
+    from probplan.jsonproblem import ground_json_problem, parse_json_problem
+
+    if not isinstance(domain, ast.Domain):
+        domain = load_domain(domain)
+
+    def section(values: Probabilities) -> dict[str, float]:
+        if isinstance(values, tuple):
+            atoms, probabilities = values
+            return {atom: float(p) for atom, p in zip(atoms, probabilities, strict=True)}
+        return {atom: float(p) for atom, p in values.items()}
+
+    objects_section = dict(objects) if isinstance(objects, Mapping) else list(objects)
+    text = json.dumps(
+        {"problem": name, "objects": objects_section, "init": section(init), "goal": section(goal)},
+        indent=1,
+    )
+    return ground_json_problem(domain, parse_json_problem(text, f"<{name}>", domain))
+
+
+@dataclass(frozen=True)
+class BeliefPlan:
+    """What :func:`plan_belief` returns: the plan as steps, and what it does to the belief."""
+
+    method: str
+    status: str  # solved, closest, unsolvable, unsolved, timeout
+    reason: str
+    steps: tuple[PlanStep, ...] | None  # action name and arguments; None: no plan
+    actions: tuple[int, ...] | None  # the same as indices into the task's actions
+    success_probability: float | None
+    distance: float | None  # L1 distance to the goal distribution after attempting the plan
+    goal_test: bool | None  # every goal atom on its wanted side after attempting the plan
+    beliefs: tuple[np.ndarray, ...]  # the initial belief, then the belief after every step
+    reading: Reading | None  # mpv, robust: the decoded (state, goal) the plan is for
+
+
+def plan_belief(
+    problem: BeliefProblem, method: str | None = None, *, time_limit: float | None = None, **options: Any
+) -> BeliefPlan:
+    """Plan on a belief problem with ``method`` (``mpv`` by default; ``robust``, ``cp``,
+    ``sp``); ``options`` are fields of :class:`probplan.belief.methods.MethodOptions`."""
+    from probplan.belief.methods import MethodOptions, plan_on_belief
+    from probplan.belief.model import compile_model
+    from probplan.belief.options import DEFAULT_METHOD
+    from probplan.outcome import Limits
+    from probplan.pddl.plan import parse_plan
+
+    model = compile_model(problem.task)
+    answer = plan_on_belief(
+        model,
+        problem.goal,
+        problem.initial,
+        method or DEFAULT_METHOD,
+        MethodOptions(**options),
+        Limits.from_seconds(time_limit),
+    )
+    beliefs = attempt_plan(problem, answer.plan or ())
+    steps = None
+    if answer.plan is not None:
+        steps = tuple(parse_plan(problem.task.actions[a].name, "<plan>")[0] for a in answer.plan)
+    last = beliefs[-1]
+    return BeliefPlan(
+        method=answer.method,
+        status=answer.status,
+        reason=answer.reason,
+        steps=steps,
+        actions=answer.plan,
+        success_probability=answer.success_probability,
+        distance=float(problem.goal.distance(last, "l1")) if steps is not None else None,
+        goal_test=bool(problem.goal.satisfied(last, 0.5)) if steps is not None else None,
+        beliefs=beliefs,
+        reading=answer.reading,
+    )
+
+
+def decode_belief(problem: BeliefProblem) -> Reading:
+    """The most probable valid (state, goal) pair of the problem (docs/belief.md)."""
+    from probplan.belief.decode import Decoder
+
+    return Decoder(problem.task, problem.initial, problem.goal).best()
+
+
+def attempt_plan(problem: BeliefProblem, plan: Iterable[int | str]) -> tuple[np.ndarray, ...]:
+    """The initial belief and the belief after attempting each step (action indices or
+    names such as ``"(pick-up a)"``), by the paper's attempt formulas."""
+    from probplan.belief.model import compile_model
+
+    model = compile_model(problem.task)
+    index = {a.name: i for i, a in enumerate(problem.task.actions)}
+    beliefs = [problem.initial]
+    for step in plan:
+        action = index[" ".join(str(step).lower().split())] if isinstance(step, str) else step
+        beliefs.append(model.attempt(beliefs[-1], action))
+    return tuple(beliefs)

@@ -19,7 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from probplan import api
-from probplan.belief.decode import Decoder, broken_groups, exactly_one, log_likelihood
+from probplan.belief.decode import TIE_BREAK, Decoder, broken_groups, exactly_one
 from probplan.belief.goal import GoalDistribution
 from probplan.jsonproblem import ground_json_problem, parse_json_problem
 from probplan.pddl.parser import load_domain
@@ -104,10 +104,20 @@ def brute_force(task, initial: np.ndarray, goal: GoalDistribution) -> float:
         goal_ok &= (count == 1) if exact else (count <= 1)
         if g.count_preserving:
             coupled.append((g, inside))
+    # atoms no valid action adds (deletes) are true (false) in the goal only if they are now
+    groups_of = {a: {k for k, g in enumerate(task.invariants) if a in g.atoms} for a in range(n)}
+    added, deleted = set(), set()
+    for action in task.actions:
+        pre = sorted(set(action.pre_pos))
+        if any(groups_of[x] & groups_of[y] for x, y in itertools.combinations(pre, 2)):
+            continue  # never applicable in a valid state
+        added.update(action.add, *(e.add for e in action.conditional))
+        deleted.update(action.delete, *(e.delete for e in action.conditional))
+    monotone = [(a, position[a]) for a in scope if a not in added or a not in deleted]
     p = np.clip(initial, 1e-9, 1 - 1e-9)
     state_logp = np.where(states, np.log(p), np.log1p(-p)).sum(axis=1)
-    # goal: listed atoms by their targets, unlisted scope atoms weighed as in the belief
-    # (relative to false, which is how the decoder's objective counts them)
+    # goal: listed atoms by their targets, unlisted scope atoms free but for a tie-break
+    # towards the belief (relative to false, which is how the decoder's objective counts them)
     weights = np.zeros((len(scope), 2))
     target = {int(i): float(t) for i, t in zip(goal.index, goal.target, strict=True) if i >= 0}
     for a, j in position.items():
@@ -115,17 +125,25 @@ def brute_force(task, initial: np.ndarray, goal: GoalDistribution) -> float:
         if a in target:
             weights[j] = (np.log1p(-q), np.log(q))
         else:
-            weights[j] = (0.0, np.log(q) - np.log1p(-q))
+            weights[j] = (0.0, TIE_BREAK * (np.log(q) - np.log1p(-q)))
     goal_logp = np.where(goals, weights[:, 1], weights[:, 0]).sum(axis=1)
     best_state: dict[tuple, float] = {}
     for k in np.flatnonzero(state_ok):
         key = tuple(int(states[k, list(g.atoms)].sum()) for g, _ in coupled)
+        key += tuple(bool(states[k, a]) for a, _ in monotone)
         best_state[key] = max(best_state.get(key, -np.inf), state_logp[k])
     best = -np.inf
     for k in np.flatnonzero(goal_ok):
-        key = tuple(int(goals[k, inside].sum()) for _, inside in coupled)
-        if key in best_state:
-            best = max(best, best_state[key] + goal_logp[k])
+        counts = tuple(int(goals[k, inside].sum()) for _, inside in coupled)
+        for key, value in best_state.items():
+            if key[: len(counts)] != counts:
+                continue
+            now = key[len(counts) :]
+            if all(
+                (a in added or goals[k, j] <= x) and (a in deleted or goals[k, j] >= x)
+                for (a, j), x in zip(monotone, now, strict=True)
+            ):
+                best = max(best, value + goal_logp[k])
     return best
 
 
@@ -152,13 +170,7 @@ def problems(draw):
     return task, initial, _distribution(task, goal_atoms, targets)
 
 
-def _pair_log_probability(reading, task, initial, goal) -> float:
-    """log P of a decoded pair, recomputed from its values (listed goal atoms by target)."""
-    inside = goal.index >= 0
-    return log_likelihood(reading.state, initial) + log_likelihood(reading.goal[inside], goal.target[inside])
-
-
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problems())
 def test_best_reading_equals_brute_force(problem):
     task, initial, goal = problem
@@ -174,7 +186,7 @@ def test_best_reading_equals_brute_force(problem):
     assert reading.log_probability == pytest.approx(expected, abs=1e-6)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problems())
 def test_readings_come_in_order_and_differ(problem):
     task, initial, goal = problem

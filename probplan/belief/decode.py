@@ -12,8 +12,10 @@ module finds the most probable state that obeys them, and the most probable goal
               Σ_{j ∈ G} y_j ≤ 1 for every group with a goal atom   (the same laws in the goal)
               Σ_{j ∈ G} y_j = Σ_{i ∈ G} x_i for count-preserving G (no plan changes the count)
 
-with x the state's atoms, y the goal's (an unlisted atom of a group that has a goal atom
-weighs as in the initial belief: the goal says nothing about it, the belief does).
+with x the state's atoms, y the goal's (an unlisted atom of a group that has a goal atom is
+free), and y_j ≤ x_j for an atom no valid action adds, y_j ≥ x_j for one none deletes (an
+action is valid when its precondition breaks no group: (stack b0 b0) is not, so (on b0 b0)
+cannot fill b0's groups in the goal).
 Σ logit · x is log P(x) up to a constant, so the optimum is the most
 probable pair; it is solved exactly, as an integer program, by HiGHS (``highspy``, the
 ``decode`` extra: docs/belief.md has the measurements that chose it).  Probabilities are
@@ -53,6 +55,8 @@ if TYPE_CHECKING:
 
 CLIP = 1e-9
 """Probabilities are read in [CLIP, 1 − CLIP]: a certain atom costs 20.7 nats to overrule."""
+TIE_BREAK = 1e-3
+"""An unlisted goal atom of the scope weighs this fraction of its initial logit."""
 
 
 def _highs() -> Any:
@@ -106,6 +110,35 @@ def exactly_one(task: Task, initial: np.ndarray) -> np.ndarray:
     )
 
 
+def valid_actions(task: Task) -> tuple[int, ...]:
+    """The actions that can apply in a valid state: a precondition with two atoms of one
+    invariant group never holds (e.g. (stack b0 b0) needs (holding b0) and (clear b0))."""
+    group_of: dict[int, list[int]] = {}
+    for k, group in enumerate(task.invariants):
+        for atom in group.atoms:
+            group_of.setdefault(atom, []).append(k)
+    kept = []
+    for i, action in enumerate(task.actions):
+        groups = [k for atom in set(action.pre_pos) for k in group_of.get(atom, ())]
+        if len(groups) == len(set(groups)):
+            kept.append(i)
+    return tuple(kept)
+
+
+def changed_atoms(task: Task) -> tuple[frozenset[int], frozenset[int]]:
+    """The atoms some valid action may add, and those it may delete."""
+    added: set[int] = set()
+    deleted: set[int] = set()
+    for i in valid_actions(task):
+        action = task.actions[i]
+        added.update(action.add)
+        deleted.update(action.delete)
+        for effect in action.conditional:
+            added.update(effect.add)
+            deleted.update(effect.delete)
+    return frozenset(added), frozenset(deleted)
+
+
 def broken_groups(task: Task, atoms: np.ndarray) -> list[InvariantGroup]:
     """The invariant groups that hold two or more of the true ``atoms`` (a bool vector)."""
     return [g for g in task.invariants if int(atoms[list(g.atoms)].sum()) > 1]
@@ -136,9 +169,9 @@ class Decoder:
         self.goal_column[self.scope] = n + np.arange(len(self.scope))
         cost = np.zeros(n + len(self.scope))
         cost[:n] = logits(self.initial)
-        # an unlisted goal atom is read as the belief reads it now: without that evidence a
-        # free (on b0 b0) would fill both of b0's exactly-one groups at no cost
-        cost[self.goal_column[self.scope]] = cost[self.scope]
+        # an unlisted goal atom is free: the goal says nothing of it (a hair towards how the
+        # belief reads it now breaks ties)
+        cost[self.goal_column[self.scope]] = TIE_BREAK * cost[self.scope]
         # a goal atom listed twice in the distribution cannot happen (the JSON checker refuses it)
         cost[self.goal_column[listed]] = logits(goal.target[in_task])
         self.cost = cost
@@ -165,6 +198,12 @@ class Decoder:
             lower.append(lo)
             upper.append(hi)
 
+        added, deleted = changed_atoms(self.task)
+        for atom, column in zip(self.scope.tolist(), self.goal_column[self.scope].tolist(), strict=True):
+            if atom not in added:  # no valid state sequence makes it true: true in the goal only if now
+                row([column, atom], [1.0, -1.0], -np.inf, 0.0)
+            if atom not in deleted:  # nor false
+                row([column, atom], [1.0, -1.0], 0.0, np.inf)
         for group, one in zip(self.task.invariants, self.exactly_one.tolist(), strict=True):
             atoms = list(group.atoms)
             row(atoms, [1.0] * len(atoms), 1.0 if one else 0.0, 1.0)

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from probplan.belief.decode import Decoder, Reading, broken_groups
+from probplan.belief.decode import Decoder, Reading, broken_groups, valid_actions
 from probplan.belief.goal import GoalDistribution
 from probplan.belief.model import BeliefModel
 from probplan.belief.options import DEFAULT_METHOD, METHODS, BeliefSearchOptions
@@ -258,28 +258,10 @@ class _Classical:
     actions: tuple[int, ...]  # the index in the belief task of each kept action
 
 
-def _valid_actions(task: Task) -> tuple[int, ...]:
-    group_of: dict[int, list[int]] = {}
-    for k, group in enumerate(task.invariants):
-        for atom in group.atoms:
-            group_of.setdefault(atom, []).append(k)
-    kept = []
-    for i, action in enumerate(task.actions):
-        seen: set[int] = set()
-        clash = False
-        for atom in set(action.pre_pos):
-            for k in group_of.get(atom, ()):
-                clash = clash or k in seen
-                seen.add(k)
-        if not clash:
-            kept.append(i)
-    return tuple(kept)
-
-
 def _classical(
     task: Task, state: np.ndarray, goal_pos: tuple[int, ...], goal_neg: tuple[int, ...]
 ) -> _Classical:
-    kept = _valid_actions(task)
+    kept = valid_actions(task)
     return _Classical(
         dataclasses.replace(
             task,

@@ -77,7 +77,10 @@ class VocabularyTask:
 
         every_atom = problem("vocabulary", domain.name, objects, vocabulary, ())
         every_atom = dataclasses.replace(every_atom, goal=ast.TRUE)
-        task = ground(domain, every_atom, uncertain=every_atom.init, prune_irrelevant=False)
+        # every atom possibly true: the invariants of the real state are the laws the actions keep
+        task = ground(
+            domain, every_atom, uncertain=every_atom.init, prune_irrelevant=False, assume_invariants=True
+        )
         where = {atom: j for j, atom in enumerate(vocabulary)}
         basic = task.atoms[: task.num_basic]
         missing = sorted(set(where) - set(basic))

@@ -308,10 +308,21 @@ class Decoder:
     def samples(self, count: int, rng: np.random.Generator) -> list[Reading]:
         """``count`` valid pairs drawn by perturb-and-MAP (see the module doc)."""
         sampler = Decoder(self.task, self.initial, self.goal)  # its own model: no cuts
+        return sampler._perturbed(count, rng)
+
+    def state_samples(self, count: int, rng: np.random.Generator) -> list[np.ndarray]:
+        """``count`` valid states drawn by perturb-and-MAP from the belief alone (the goal
+        left out: a program half the size)."""
+        from probplan.belief.goal import GoalDistribution
+
+        nothing = GoalDistribution((), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
+        return [draw.state for draw in Decoder(self.task, self.initial, nothing)._perturbed(count, rng)]
+
+    def _perturbed(self, count: int, rng: np.random.Generator) -> list[Reading]:
         draws = []
         for _ in range(count):
             u = rng.uniform(CLIP, 1.0 - CLIP, size=self.num_columns)
-            columns = sampler._solve(self.cost + np.log(u) - np.log1p(-u))
+            columns = self._solve(self.cost + np.log(u) - np.log1p(-u))
             if columns is not None:
-                draws.append(sampler._reading(columns))
+                draws.append(self._reading(columns))
         return draws

@@ -210,9 +210,9 @@ def _robust(model, goal, initial, options, limits, progress) -> BeliefAnswer:
     # every plan is judged on the goal of the most probable reachable pair
     target = goal_literals(task, goal, candidates[0][0].goal)
     states = _draws(decoder, options)
-    scores = [success_probability(task, plan, states, target) for _, plan, _ in candidates]
-    # the most successful plan; ties to the more probable reading (the earlier candidate)
-    best = int(np.argmax(scores)) if states else 0
+    outcomes = [successes(task, plan, states, target) for _, plan, _ in candidates]
+    scores = [float(o.mean()) if len(o) else float("nan") for o in outcomes]
+    best = _most_successful(outcomes)
     reading, plan, which = candidates[best]
     return BeliefAnswer(
         "robust",
@@ -355,7 +355,7 @@ def _draws(decoder: Decoder, options: MethodOptions) -> list[np.ndarray]:
     """Valid states drawn from the belief (the states of perturb-and-MAP pairs)."""
     if options.samples <= 0:
         return []
-    return [draw.state for draw in decoder.samples(options.samples, np.random.default_rng(options.seed))]
+    return decoder.state_samples(options.samples, np.random.default_rng(options.seed))
 
 
 def executed(task: Task, plan: tuple[int, ...], state: int) -> int:
@@ -381,19 +381,45 @@ def _mask(atoms) -> int:
     return mask
 
 
+def successes(
+    task: Task,
+    plan: tuple[int, ...],
+    states: list[np.ndarray],
+    goal: tuple[tuple[int, ...], tuple[int, ...]],
+) -> np.ndarray:
+    """Per state of ``states`` (bool vectors): whether the attempted plan ends in the
+    classical goal ``(positive atoms, negative atoms)``."""
+    pos, neg = _mask(goal[0]), _mask(goal[1])
+    reached = []
+    for state in states:
+        final = executed(task, plan, _mask(np.flatnonzero(state)))
+        reached.append(final & pos == pos and not final & neg)
+    return np.array(reached, dtype=bool)
+
+
 def success_probability(
     task: Task,
     plan: tuple[int, ...],
     states: list[np.ndarray],
     goal: tuple[tuple[int, ...], tuple[int, ...]],
 ) -> float:
-    """The fraction of ``states`` (bool vectors) from which the attempted plan ends in the
-    classical goal ``(positive atoms, negative atoms)``; NaN without states."""
-    if not states:
-        return float("nan")
-    pos, neg = _mask(goal[0]), _mask(goal[1])
-    reached = 0
-    for state in states:
-        final = executed(task, plan, _mask(np.flatnonzero(state)))
-        reached += final & pos == pos and not final & neg
-    return reached / len(states)
+    """The fraction of ``states`` from which the plan reaches ``goal``; NaN without states."""
+    return float(successes(task, plan, states, goal).mean()) if states else float("nan")
+
+
+def _most_successful(outcomes: list[np.ndarray]) -> int:
+    """The candidate to keep: the first (the most probable reading's plan) unless another
+    succeeds on significantly more of the same drawn states — a paired sign test at two
+    standard errors, b − c > 2·√(b + c) with b (c) the states where only the challenger
+    (only the first) succeeds.  The draws approximate the belief; an advantage within
+    their noise is no reason to leave the most probable reading."""
+    if not outcomes or not len(outcomes[0]):
+        return 0
+    first = outcomes[0]
+    best, margin = 0, 0.0
+    for k, other in enumerate(outcomes[1:], start=1):
+        b = int((other & ~first).sum())
+        c = int((first & ~other).sum())
+        if b - c > 2.0 * np.sqrt(b + c) and b - c > margin:
+            best, margin = k, b - c
+    return best

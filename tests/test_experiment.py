@@ -44,7 +44,7 @@ def test_the_closed_loop_runs_every_method_and_writes_every_column(sorting_run: 
     columns, rows = read(sorting_run / "episodes-sorting.csv")
     assert tuple(columns) == COLUMNS
     methods = {r["method"] for r in rows}
-    assert methods == {"cp", "cp-whole", "sp", "sp-heuristics", "policy", "oracle"}
+    assert methods == {"cp", "cp-whole", "sp", "sp-heuristics", "mpv", "robust", "policy", "oracle"}
     assert len(rows) == 6 * 2
     for row in rows:
         assert row["stop"] in ("done", "no-plan", "iterations", "budget")

@@ -9,6 +9,8 @@ made per episode from the test task's demonstration:
 - ``sp``: the SGN's readings thresholded at 0.5, the classical planner;
 - ``sp-heuristics``: as ``sp``, both readings first rectified by the manual rules
   (rectify.py);
+- ``mpv``, ``robust``: the belief methods that decode the most probable valid state and
+  goal of the SGN's readings, then plan classically (docs/belief.md);
 - ``policy``: the demonstration-conditioned policy network (policy.py), one action per
   decision;
 - ``oracle``: the classical planner on the ground-truth atoms of the scene and of the
@@ -30,6 +32,7 @@ from probplan.experiment.planners import (
     PlanOutcome,
     VocabularyTask,
     continuous_plan,
+    decoded_plan,
     symbolic_plan,
 )
 from probplan.experiment.rectify import RECTIFIERS
@@ -39,13 +42,15 @@ if TYPE_CHECKING:
     from probplan.experiment.policy import DemonstrationPolicy
     from sim.dataset import Demonstration
 
-METHODS = ("cp", "cp-whole", "sp", "sp-heuristics", "policy", "oracle")
+METHODS = ("cp", "cp-whole", "sp", "sp-heuristics", "mpv", "robust", "policy", "oracle")
 LEARNED = tuple(m for m in METHODS if m != "oracle")
 LABELS = {
     "cp": "CP (continuous planner)",
     "cp-whole": "CP, goal from the whole demo",
     "sp": "SP (discretised SGN)",
     "sp-heuristics": "SP + manual heuristics",
+    "mpv": "MPV (most probable valid state, classical plan)",
+    "robust": "robust (most successful of the MPV plans)",
     "policy": "policy baseline (demo-conditioned net)",
     "oracle": "oracle (ground-truth symbols)",
 }
@@ -138,6 +143,8 @@ def controller(
         return PlanningController(vocabulary, continuous_plan, sgn, goal("whole"), settings)
     if method == "sp":
         return PlanningController(vocabulary, symbolic_plan, sgn, goal("final"), settings)
+    if method in ("mpv", "robust"):
+        return PlanningController(vocabulary, decoded_plan(method), sgn, goal("final"), settings)
     if method == "sp-heuristics":
         rectify = RECTIFIERS[vocabulary.task.domain_name](vocabulary.vocabulary)
         return PlanningController(

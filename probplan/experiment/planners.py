@@ -10,7 +10,9 @@ SGN's reading of the demonstration in the same order.
 - :func:`continuous_plan` is CP, the belief planner (probplan.belief.search);
 - :func:`symbolic_plan` is SP: threshold the belief and the goal at 0.5, plan classically
   (probplan.search.plan) from the thresholded state to the conjunction of the goal's true
-  atoms; "no plan" (proved, or not found within the expansion limit) is a failure.
+  atoms; "no plan" (proved, or not found within the expansion limit) is a failure;
+- :func:`decoded_plan` is mpv or robust (probplan.belief.methods): decode the most probable
+  valid state and goal, plan classically.
 """
 
 from __future__ import annotations
@@ -155,3 +157,24 @@ def symbolic_plan(
     if result.status is not Status.SOLVED or result.plan is None:
         return PlanOutcome(None, result.status.value, result.expanded)
     return PlanOutcome(vocabulary.names(result.plan), "goal", result.expanded)
+
+
+def decoded_plan(method: str):
+    """The planner of the belief method ``mpv`` or ``robust`` (docs/belief.md)."""
+    from probplan.belief.methods import MethodOptions, plan_on_belief
+
+    def plan(vocabulary: VocabularyTask, current: np.ndarray, goal: np.ndarray, settings: PlannerSettings):
+        options = MethodOptions(
+            classical_search=settings.classical_search,
+            classical_heuristic=settings.classical_heuristic,
+            plan_expansions=settings.classical_expansions,
+            samples=32 if method == "robust" else 0,  # mpv needs no draws to plan
+        )
+        answer = plan_on_belief(
+            vocabulary.model, vocabulary.goal(goal), vocabulary.belief(current), method, options
+        )
+        if answer.plan is None:
+            return PlanOutcome(None, answer.status, answer.expanded)
+        return PlanOutcome(vocabulary.names(answer.plan), "goal", answer.expanded)
+
+    return plan

@@ -116,7 +116,17 @@ def plot(tables: Sequence[tuple[str, Sequence[Row]]], title: str, path: str | Pa
 
     panels = len(tables)
     figure, axes = plt.subplots(1, panels, figsize=(max(8.0, 6.4 * panels), 5.4), squeeze=False, sharey=True)
-    colours = dict(zip(METHODS, ("tab:red", "tab:orange", "tab:blue", "tab:green", "tab:purple", "black")))
+    palette = (
+        "tab:red",
+        "tab:orange",
+        "tab:blue",
+        "tab:green",
+        "tab:cyan",
+        "tab:brown",
+        "tab:purple",
+        "black",
+    )
+    colours = dict(zip(METHODS, palette, strict=True))
     for axis, (criterion, table) in zip(axes[0], tables, strict=True):
         sizes = sorted({r.size for r in table if r.size != ORACLE_SIZE})
         for method in METHODS:

@@ -45,7 +45,7 @@ def test_the_closed_loop_runs_every_method_and_writes_every_column(sorting_run: 
     assert tuple(columns) == COLUMNS
     methods = {r["method"] for r in rows}
     assert methods == {"cp", "cp-whole", "sp", "sp-heuristics", "mpv", "robust", "policy", "oracle"}
-    assert len(rows) == 6 * 2
+    assert len(rows) == len(methods) * 2
     for row in rows:
         assert row["stop"] in ("done", "no-plan", "iterations", "budget")
         assert int(row["executed"]) >= int(row["rejected"]) >= 0

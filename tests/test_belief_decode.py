@@ -242,3 +242,26 @@ def test_exactly_one_rule():
     for g, exact in zip(task.invariants, exactly_one(task, initial), strict=True):
         if all(initial[a] == 0.0 for a in g.atoms):
             assert not exact
+
+
+def test_count_preservation_of_invariants(tmp_path):
+    """{handempty, holding(*)} keeps its count under every action; {ontable(x), holding(x)}
+    does not once an action destroys the held object."""
+    (tmp_path / "domain.pddl").write_text(
+        """(define (domain drop) (:predicates (holding ?x) (handempty) (ontable ?x))
+          (:action pick :parameters (?x) :precondition (and (ontable ?x) (handempty))
+            :effect (and (holding ?x) (not (ontable ?x)) (not (handempty))))
+          (:action put :parameters (?x) :precondition (holding ?x)
+            :effect (and (ontable ?x) (handempty) (not (holding ?x))))
+          (:action destroy :parameters (?x) :precondition (holding ?x)
+            :effect (and (handempty) (not (holding ?x)))))"""
+    )
+    (tmp_path / "p.pddl").write_text(
+        "(define (problem p) (:domain drop) (:objects a b) (:init (ontable a) (ontable b) (handempty))"
+        " (:goal (handempty)))"
+    )
+    domain, problem = api.load(tmp_path / "domain.pddl", tmp_path / "p.pddl")
+    task = api.ground(domain, problem, prune_irrelevant=False)
+    laws = {tuple(sorted(task.atoms[a] for a in g.atoms)): g.count_preserving for g in task.invariants}
+    assert laws[("(handempty)", "(holding a)", "(holding b)")] is True
+    assert laws[("(holding a)", "(ontable a)")] is False

@@ -510,6 +510,35 @@ def write_domains() -> None:
         print("wrote", path.relative_to(ROOT))
 
 
+def decode_times(sizes: list[int], problems: int, repeat: int, seed: int) -> None:
+    """Seconds to decode the most probable valid pair (probplan.belief.decode) of noisy
+    stacking problems: building the program and solving it, the median of ``repeat``."""
+    import json
+    import statistics
+    import time
+
+    from probplan.belief.decode import Decoder
+    from probplan.jsonproblem import ground_json_problem, parse_json_problem
+    from probplan.pddl.parser import load_domain
+
+    domain = load_domain(ROOT / "domains" / "blocksworld" / "domain.pddl")
+    print("| blocks | problems | atoms | decode s (median) | max |")
+    print("|---:|---:|---:|---:|---:|")
+    for n in sizes:
+        seconds, atoms = [], 0
+        for k in range(problems):
+            text = json.dumps(noisy_stacking_problem(n, seed + k))
+            belief = ground_json_problem(domain, parse_json_problem(text, "<decode>", domain))
+            atoms = belief.task.num_basic
+            runs = []
+            for _ in range(repeat):
+                clock = time.perf_counter()
+                Decoder(belief.task, belief.initial, belief.goal).best()
+                runs.append(time.perf_counter() - clock)
+            seconds.append(statistics.median(runs))
+        print(f"| {n} | {problems} | {atoms} | {statistics.median(seconds):.3f} | {max(seconds):.3f} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[8, 16, 32, 64])
@@ -520,8 +549,11 @@ def main() -> None:
     parser.add_argument("--exactness", type=int, metavar="N", help="N fresh random attempts vs enumeration")
     parser.add_argument("--max-atoms", type=int, default=10, help="with --exactness (enumeration is 2^n)")
     parser.add_argument("--write-domains", action="store_true", help="regenerate domains/*.json")
+    parser.add_argument("--decode", type=int, metavar="N", help="decoding times on N problems per size")
     args = parser.parse_args()
-    if args.write_domains:
+    if args.decode:
+        decode_times(args.sizes, args.decode, args.repeat, args.seed)
+    elif args.write_domains:
         write_domains()
     elif args.exact:
         exact_curve(args.repeat)

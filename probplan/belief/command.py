@@ -40,7 +40,7 @@ _DEFAULTS = BeliefSearchOptions()
 
 class _METHOD_DEFAULTS:  # probplan.belief.methods.MethodOptions's, without importing numpy
     samples = 32
-    readings = 8
+    readings = 32
     candidates = 4
 
 

@@ -48,7 +48,7 @@ class MethodOptions:
     classical_search: str = "lazy-gbfs"  # sp, mpv, robust
     classical_heuristic: str | None = None  # None: the search's default (hFF)
     plan_expansions: int = 20000  # per classical plan: beyond it, that pair counts as unreachable
-    readings: int = 8  # mpv and robust: most probable pairs tried before giving up
+    readings: int = 32  # mpv and robust: most probable pairs tried before giving up
     candidates: int = 4  # robust: reachable pairs planned for and compared
     samples: int = 32  # valid pairs drawn to estimate success probabilities (0: none)
     seed: int = 0  # of the draws: the same problem gives the same answer
@@ -292,17 +292,22 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
     """(readings tried, reading, plan result) for each decoded pair whose goal is reached,
     most probable first; (tried, None, None) once ``options.readings`` pairs failed.
 
-    Invariants cannot say everything (a cycle of (on ...) atoms breaks none), so a goal may
-    be unreachable without proof; once one pair is planned for, the others get ten times
-    its expansions (at least 1000) instead of the whole budget."""
-    tried = 0
+    Invariants cannot say everything — a cycle of (on ...) atoms breaks none — so a pair
+    may be unreachable without proof (a goal with a cycle), or proved so at once (a state
+    with one: nothing in it is clear, a relaxed dead end).  The most probable pair gets the
+    whole budget; the next ones an eighth of it each (at least 1000 expansions), or, once a
+    pair was planned for, ten times its expansions; all of them together at most twice the
+    budget."""
+    tried = spent = 0
+    share = max(1000, options.plan_expansions // 8)
     budget = options
     for reading in decoder.readings():
-        if tried >= options.readings:
+        if tried >= options.readings or spent >= 2 * options.plan_expansions:
             break
         tried += 1
         goal_pos, goal_neg = goal_literals(task, goal, reading.goal)
         result = _classical_plan(_classical(task, reading.state, goal_pos, goal_neg), budget, limits, None)
+        spent += result.expanded
         if progress is not None:
             found = "no plan" if result.plan is None else f"a plan of {len(result.plan)} steps"
             progress(
@@ -311,9 +316,8 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
             )
         if result.plan is not None or result.status is Status.TIMEOUT:
             yield tried, reading, result
-            if budget is options:
-                expansions = min(options.plan_expansions, max(1000, 10 * result.expanded))
-                budget = dataclasses.replace(options, plan_expansions=expansions)
+            share = min(share, max(1000, 10 * result.expanded))
+        budget = dataclasses.replace(options, plan_expansions=share)
     yield tried, None, None
 
 

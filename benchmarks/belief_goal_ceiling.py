@@ -6,8 +6,8 @@ reading gets a success relation wrong, whatever its re-plans do.  This prints, o
 tasks and goal draws, the share of episodes whose decoded goal (probplan.belief.decode,
 the Bayes-optimal reading under a uniform prior over valid states: scaling every logit
 alike, as a different noise level would, changes no argmax) holds every true success
-relation (`on` for stacking, `in` for sorting: a plan that reaches the reading succeeds), and how often it has a cycle of `on`
-atoms (invalid, though no invariant says so).
+relation (`on` for stacking, `in` for sorting: a plan that reaches the reading succeeds),
+and how often it has a cycle of `on` atoms (invalid, though no invariant says so).
 
     python benchmarks/belief_goal_ceiling.py --tasks 100 --cells sigma-2 sigma-3 sigma-4
 """
@@ -45,17 +45,15 @@ def main() -> None:
     parser.add_argument("--domains", nargs="+", default=["stacking", "sorting"])
     parser.add_argument("--cells", nargs="+", default=list(noise.CELLS))
     args = parser.parse_args()
-    print(
-        "| domain | cell | tasks | decoded goal right % | thresholded goal right % | decoded goal cyclic % |"
-    )
-    print("|---|---|---:|---:|---:|---:|")
+    print("| domain | cell | tasks | decoded goal holds every success relation % | decoded goal cyclic % |")
+    print("|---|---|---:|---:|---:|")
     for domain in args.domains:
         scene = noise.Scene.of(domain)
         problems = noise.problems(domain, args.tasks)
         vocabulary = scene.vocabulary
         for name in args.cells:
             cell = noise.CELLS[name]
-            right = thresholded = cycles = 0
+            right = cycles = 0
             for problem in problems:
                 goal = noise.noisy_goal(scene, problem, cell)
                 start = noise.noisy(
@@ -66,15 +64,11 @@ def main() -> None:
                 kind = "(on " if domain == "stacking" else "(in "
                 decoded = {distribution.atoms[j] for j in np.flatnonzero(reading.goal)}
                 decoded = {a for a in decoded if a.startswith(kind)}
-                above = {vocabulary.vocabulary[j] for j in np.flatnonzero(goal >= 0.5)}
                 truth = set(problem.success)
                 right += truth <= decoded  # a plan that reaches the reading succeeds
-                thresholded += truth <= {a for a in above if a.startswith(kind)}
                 cycles += cyclic(decoded)
             n = len(problems)
-            print(
-                f"| {domain} | {name} | {n} | {100 * right / n:.0f} | {100 * thresholded / n:.0f} | {100 * cycles / n:.0f} |"
-            )
+            print(f"| {domain} | {name} | {n} | {100 * right / n:.0f} | {100 * cycles / n:.0f} |")
 
 
 if __name__ == "__main__":

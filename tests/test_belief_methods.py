@@ -87,7 +87,7 @@ def test_sp_fails_where_the_decoded_goal_does_not():
         {"(on e a)": 0.9, "(clear a)": 0.74, "(clear e)": 0.8},
     )  # fmt: skip
     sp = api.plan_belief(problem, "sp")
-    assert sp.status == "unsolvable" and "breaks an invariant" in sp.reason and "(clear a)" in sp.reason
+    assert sp.status == "unsolvable" and "holds (clear a) and (on e a), but no valid state" in sp.reason
     for method in ("mpv", "robust"):
         answer = api.plan_belief(problem, method, samples=8)
         assert [str(s) for s in answer.steps] == ["(pick-up e)", "(stack e a)"]

@@ -319,7 +319,7 @@ def _run_discretized(args, threshold, domain, problem, belief, model, options, l
     broken = broken_groups(belief.task, wanted)
     if plan is None:
         report["reason"] = (
-            "the thresholded goal " + describe_broken(belief.task, broken[0])
+            "the thresholded goal " + describe_broken(belief.task, broken[0], wanted)
             if broken
             else f"no plan for the thresholded problem ({result.status.value})"
         )

@@ -34,7 +34,7 @@ from probplan.belief.model import BeliefModel
 from probplan.belief.options import DEFAULT_METHOD, METHODS, BeliefSearchOptions
 from probplan.belief.search import search as belief_search
 from probplan.outcome import Limits, Status
-from probplan.task import Task
+from probplan.task import InvariantGroup, Task
 
 THRESHOLD = 0.5
 
@@ -158,7 +158,7 @@ def _sp(model, goal, initial, options, limits, progress) -> BeliefAnswer:
     broken = broken_groups(task, wanted)
     if broken and not broken_groups(task, state):
         return BeliefAnswer(
-            "sp", None, "unsolvable", "the thresholded goal " + describe_broken(task, broken[0])
+            "sp", None, "unsolvable", "the thresholded goal " + describe_broken(task, broken[0], wanted)
         )
     classical = _classical(task, state, tuple(np.flatnonzero(wanted).tolist()), ())
     result = _classical_plan(classical, options, limits, progress)
@@ -346,10 +346,12 @@ def _classical_failure(result) -> str:
     return f"no plan for the thresholded problem ({result.status.value})"
 
 
-def describe_broken(task: Task, group) -> str:
-    """'holds (on e a) and (clear a), but no valid state holds two of {...}'."""
-    atoms = ", ".join(task.atoms[a] for a in group.atoms)
-    return f"breaks an invariant: no valid state holds two of {{{atoms}}}"
+def describe_broken(task: Task, group: InvariantGroup, atoms: np.ndarray) -> str:
+    """'holds (clear a) and (on e a), but no valid state holds two of {…}' for the true
+    ``atoms`` (a bool vector) and a group they break."""
+    held = " and ".join(task.atoms[a] for a in group.atoms if atoms[a])
+    members = ", ".join(task.atoms[a] for a in group.atoms)
+    return f"holds {held}, but no valid state holds two of {{{members}}} (an invariant of the domain)"
 
 
 # --- success probability ---------------------------------------------------------------------

@@ -20,6 +20,7 @@ numbering of the task — is the same on every run.
 
 from __future__ import annotations
 
+import heapq
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -236,19 +237,45 @@ class Exploration:
         return namespace["join" if first is None else "trigger"]  # type: ignore[return-value]
 
     def _join_order(self, rule: CompiledRule, first: int | None) -> list[int]:
-        remaining = [i for i in range(len(rule.atoms)) if i != first]
-        order = [] if first is None else [first]
-        bound = set() if first is None else set(rule.atoms[first].args)
-        while remaining:
+        """The atoms in join order, each time the cheapest of the rest: fewest free variables
+        first (none: a lookup), then the most bound arguments, the smaller static relation.
 
-            def cost(i: int) -> tuple:
-                args = rule.atoms[i].args
-                free = {a for a in args if a.startswith("?") and a not in bound}
-                size = self._static_sizes.get(rule.atoms[i].predicate, 1 << 30)
-                return (len(free) > 0, -(len(args) - len(free)), size, i)
+        A heap of the atoms' costs, updated as their variables become bound, so that a rule
+        of n atoms costs n log n rather than n² per trigger (an action of 100 precondition
+        atoms spent 8 s here).  Keys only decrease, so an outdated entry is skipped on pop.
+        """
+        atoms = rule.atoms
+        sizes = [self._static_sizes.get(atom.predicate, 1 << 30) for atom in atoms]
+        free = [{a for a in atom.args if a.startswith("?")} for atom in atoms]
+        readers: dict[str, list[int]] = {}
+        for i, variables in enumerate(free):
+            for variable in variables:
+                readers.setdefault(variable, []).append(i)
 
-            best = min(remaining, key=cost)
-            remaining.remove(best)
-            order.append(best)
-            bound.update(rule.atoms[best].args)
+        def cost(i: int) -> tuple[bool, int, int, int]:
+            return (len(free[i]) > 0, len(free[i]) - len(atoms[i].args), sizes[i], i)
+
+        order: list[int] = []
+        joined = [False] * len(atoms)
+        heap: list[tuple[bool, int, int, int]] = []
+
+        def join(i: int) -> None:
+            joined[i] = True
+            order.append(i)
+            for variable in free[i]:
+                for j in readers[variable]:
+                    if j != i and not joined[j]:
+                        free[j].discard(variable)
+                        heapq.heappush(heap, cost(j))
+            free[i] = set()
+
+        if first is not None:
+            join(first)
+        heap.extend(cost(i) for i in range(len(atoms)) if not joined[i])
+        heapq.heapify(heap)
+        while heap:
+            entry = heapq.heappop(heap)
+            i = entry[3]
+            if not joined[i] and entry == cost(i):
+                join(i)
         return order

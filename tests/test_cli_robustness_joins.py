@@ -87,6 +87,7 @@ def _brute_force(n, atoms, objects, facts) -> list[tuple[str, ...]]:
         (10, lambda: _chain_task(10, 7, seed=1, unmarked=2)),
         (25, lambda: _chain_task(25, 9, seed=2, unmarked=4)),
         (40, lambda: _chain_task(40, 11, seed=3)),
+        (100, lambda: _chain_task(100, 11, seed=4)),  # 9 s CPU before the join orders used a heap, 1.5 s
         (10, lambda: _order_task(10, 13)),  # 45 atoms over 10 parameters
     ],
 )

@@ -194,6 +194,120 @@ def test_finer_duplicate_bins_keep_more_nodes():
     assert counts[0] < counts[1]
 
 
+def _soft_search(tmp_path: Path, domain_dir: Path, problem: dict, options: BeliefSearchOptions):
+    path = tmp_path / "problem.json"
+    path.write_text(json.dumps(problem))
+    belief, model = belief_of(domain_dir, path)
+    result = search(model, belief.goal, belief.initial, options, Limits(max_expansions=5000), crisp=False)
+    return result, [belief.task.actions[a].name for a in result.plan or ()]
+
+
+def test_a_closer_belief_reached_at_the_same_cost_takes_its_key_over(tmp_path):
+    """a1 and a2 both make (m) likely: one thresholded key.  a1, more applicable, comes
+    first; a2 also lowers (w), which the goal wants false, without moving it across 0.5:
+    its belief is closer, and it must not be dropped as a duplicate of a1's."""
+    domain = tmp_path / "domain.pddl"
+    domain.write_text(
+        """(define (domain two-ways) (:predicates (s) (t) (m) (w))
+  (:action a1 :parameters () :precondition (s) :effect (m))
+  (:action a2 :parameters () :precondition (t) :effect (and (m) (not (w)))))"""
+    )
+    problem = {
+        "objects": [],
+        "init": {"(s)": 0.7, "(t)": 0.6, "(m)": 0.1, "(w)": 0.45},
+        "goal": {"(m)": 1.0, "(w)": 0.0},
+    }
+    result, plan = _soft_search(tmp_path, tmp_path, problem, BeliefSearchOptions())
+    assert plan == ["(a2)"] and result.statistics["goal_reached"]
+    assert result.statistics["best_distance"] == pytest.approx(0.36 + 0.18)
+
+
+def test_an_action_needing_three_atoms_at_0_7_is_attempted_by_default(tmp_path):
+    """Its applicability is 0.7³ = 0.34: a floor of 0.5 left no plan at all."""
+    problem = {
+        "objects": {"a": "block"},
+        "init": {"(clear a)": 0.7, "(ontable a)": 0.7, "(handempty)": 0.7},
+        "goal": {"(holding a)": 0.95},
+    }
+    _, plan = _soft_search(tmp_path, BLOCKS, problem, BeliefSearchOptions())
+    assert plan == ["(pick-up a)"]
+    result, _ = _soft_search(tmp_path, BLOCKS, problem, BeliefSearchOptions(min_applicability=0.5))
+    assert result.plan is None
+
+
+def _reached_goal_with_a_confused_atom(blocks: str = "abcd") -> dict:
+    """A on B, the other blocks on the table, read at 0.95 / 0.05; the goal is the same
+    state but with (on a b) at 0.46, wanted false: the Figure-3(a) confusion, once the
+    closed loop has reached the goal."""
+    atoms = ["(handempty)"] + [f"({p} {x})" for p in ("ontable", "clear", "holding") for x in blocks]
+    atoms += [f"(on {x} {y})" for x in blocks for y in blocks if x != y]
+    true = {"(handempty)", "(on a b)", "(clear a)", "(ontable b)"}
+    true |= {f"({p} {x})" for p in ("ontable", "clear") for x in blocks[2:]}
+    init = {a: 0.95 if a in true else 0.05 for a in atoms}
+    return {"objects": dict.fromkeys(blocks, "block"), "init": init, "goal": init | {"(on a b)": 0.46}}
+
+
+def test_a_goal_test_passed_by_smearing_does_not_end_the_search(tmp_path):
+    """Attempts of low applicability can pull (on a b) under 0.5 while every other atom
+    drifts from its target (a nine-step juggle of the four blocks): that node passes the goal
+    test but is farther from the goal distribution than the initial belief, and executed, it
+    undid the reached goal.  Nothing is closer, so there is no plan.  (The floor is given:
+    the juggle needs attempts below 0.5.)"""
+    options = BeliefSearchOptions(min_applicability=0.2)
+    result, plan = _soft_search(tmp_path, BLOCKS, _reached_goal_with_a_confused_atom(), options)
+    assert result.plan is None and not result.statistics["goal_reached"]
+
+
+def _noisy_towers(seed: int) -> tuple[dict, set[tuple[str, str]]]:
+    """Eight blocks on the table, a goal of a 4- and a 3-tower; every atom read as
+    sigmoid(±3 + z), z ~ N(0, 1), in the start and in the goal (the noise benchmark's σ = 1)."""
+    rng = np.random.default_rng(seed)
+    blocks = [f"b{i}" for i in range(8)]
+    atoms = ["(handempty)"] + [f"({p} {x})" for p in ("ontable", "clear", "holding") for x in blocks]
+    atoms += [f"(on {x} {y})" for x in blocks for y in blocks]
+    order = [blocks[i] for i in rng.permutation(8)]
+    on = {(t[k + 1], t[k]) for t in (order[:4], order[4:7]) for k in range(len(t) - 1)}
+    start = {"(handempty)"} | {f"({p} {b})" for p in ("ontable", "clear") for b in blocks}
+    goal = {f"(on {u} {lo})" for u, lo in on} | {"(handempty)"}
+    goal |= {f"(ontable {b})" for b in blocks if b not in {u for u, _ in on}}
+    goal |= {f"(clear {b})" for b in blocks if b not in {lo for _, lo in on}}
+
+    def noisy(true: set[str]) -> dict[str, float]:
+        z = rng.standard_normal(len(atoms))
+        return {
+            a: round(float(1 / (1 + np.exp(-(3 * (a in true or -1) + z[i])))), 4) for i, a in enumerate(atoms)
+        }
+
+    problem = {"objects": dict.fromkeys(blocks, "block"), "init": noisy(start), "goal": noisy(goal)}
+    return problem, on
+
+
+def _bottom_up(plan: list[str], on: set[tuple[str, str]]) -> bool:
+    """No block is stacked onto a block that has still to be put on its own goal support."""
+    below, placed = dict(on), set()
+    for step in plan:
+        name, *args = step.strip("()").split()
+        if name == "stack":
+            if args[1] in below and args[1] not in placed:
+                return False
+            if tuple(args) in on:
+                placed.add(args[0])
+    return True
+
+
+@pytest.mark.parametrize("seed", [3, 7])
+def test_the_default_search_stacks_noisy_towers_bottom_up(tmp_path, seed):
+    """With 200 expansions of patience (or a floor of 0.5) the search stopped at the closest
+    belief of a shorter plan that starts a tower on a block which must still move — a state
+    the closed loop cannot repair, since every repair looks farther from the goal."""
+    problem, on = _noisy_towers(seed)
+    _, plan = _soft_search(tmp_path, BLOCKS, problem, BeliefSearchOptions())
+    assert _bottom_up(plan, on) and len(plan) >= 9
+    for worse in (BeliefSearchOptions(patience=200), BeliefSearchOptions(min_applicability=0.5)):
+        _, short = _soft_search(tmp_path, BLOCKS, problem, worse)
+        assert not _bottom_up(short, on)
+
+
 # --- the command line ---------------------------------------------------------------------
 
 

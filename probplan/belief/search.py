@@ -3,17 +3,24 @@
 A node is a belief reached by attempting actions; its distance to the goal distribution is
 the heuristic h, the summed cost of its attempts is g.  Expanding a node computes the
 applicability of every action at once, keeps the actions with applicability ≥
-``min_applicability`` (an attempt below it shaves a hair off the distance and, chained,
-gives plans of hundreds of useless steps), ranks them by applicability (ties by action
-order; on crisp beliefs, in the order the discrete search lists them) and attempts them all
-in one batch.  A successor differs from its parent in a few atoms, so its distance, its
-count of violated goal atoms and its duplicate key are updated from the parent's on those
-atoms only.
+``min_applicability`` (an attempt far below it shaves a hair off the distance; the floor is
+low because applicabilities decay along a plan, see options.py), ranks them by applicability
+(ties by action order; on crisp beliefs, in the order the discrete search lists them) and
+attempts them all in one batch.  A successor differs from its parent in a few atoms, so its
+distance, its count of violated goal atoms and its duplicate key are updated from the
+parent's on those atoms only.
 
 Duplicate detection bins every atom's probability into ``duplicate_bins`` equal bins (2
 bins: the belief thresholded at 0.5) and treats beliefs with equal bins as one node; finer
 keys let near-identical beliefs flood the open list.  The key is a 128-bit Zobrist hash of
-the bins, updated incrementally.
+the bins, updated incrementally.  A successor whose key is known is dropped unless its path
+is cheaper (A*, uniform cost: the search reopens) or, on soft beliefs, no dearer and its
+belief closer to the goal distribution by more than ``min_improvement``: then it takes the
+key over, and the node it replaces is skipped when it comes off the open list.  One soft
+key covers beliefs that differ (0.05 and 0.45 are one bin), and keeping whichever came
+first lost the closer ones: on a noisy 8-block problem (benchmarks/belief_noise.py,
+stacking task 34 at σ = 1) A* then missed, for 20000 expansions, the belief that the plan
+stacking the towers bottom-up reaches; it finds it after 177 when the closer belief wins.
 
 Two kinds of problem (docs/belief.md):
 
@@ -26,7 +33,9 @@ Two kinds of problem (docs/belief.md):
   distance improving by more than ``min_improvement``, or when the open list runs out, and
   returns the plan to the closest belief it found (status solved, ``goal_reached`` false),
   unless ``require_goal`` asks for failure instead.  Best-first search crosses plateaus by
-  itself: the first action a plan needs (a pick-up) usually makes the distance worse.
+  itself: the first action a plan needs (a pick-up) usually makes the distance worse.  A
+  soft node that passes the goal test ends the search only if it is as close as the
+  closest node found (``_Search.stops_at``).
 """
 
 from __future__ import annotations
@@ -233,6 +242,21 @@ class _Search:
             plan.append(int(min(leading.tolist(), key=lambda a: (costs[a], a))))
         return tuple(plan)
 
+    def stops_at(self, node: int) -> bool:
+        """A node that passes the goal test ends the search; on soft beliefs only if no node
+        found so far is closer to the goal distribution.
+
+        A soft belief can pass the goal test by smearing: attempts of low applicability pull
+        an atom that a confused goal wants false (a true ``on`` read at 0.46) just under 0.5
+        while every other atom drifts away from its target.  Such a node is farther from the
+        goal distribution than the closest node, often than the initial belief; stopping at
+        it returned plans that undid a reached goal in the closed loop.
+        """
+        nodes = self.nodes
+        if nodes.violations[node] != 0:
+            return False
+        return self.crisp or nodes.h[node] <= nodes.h[self.best] + self.options.min_improvement
+
     def run(self) -> SearchResult:
         nodes, options, monitor = self.nodes, self.options, self.monitor
         if self.breadth_first and nodes.violations[0] == 0:
@@ -241,14 +265,14 @@ class _Search:
         self.push(0)
         since_best = 0
         while (node := self.pop()) is not None:
-            if self.reopen and nodes.g[node] > self.best_g[nodes.key[node]]:
-                continue  # a cheaper path to this belief was found after this entry was pushed
+            if self.node_of[nodes.key[node]] != node:
+                continue  # another node took the key over after this one was pushed (see expand)
             stop = monitor.check(self.expanded, self.generated)
             if stop is not None:
                 self.stop = "limit"
                 return self.finish(stop)
             self.expanded += 1
-            if not self.breadth_first and nodes.violations[node] == 0:
+            if not self.breadth_first and self.stops_at(node):
                 self.stop = "goal"
                 return self.finish(Status.SOLVED, node)
             since_best += 1
@@ -303,11 +327,14 @@ class _Search:
         g_list, h_list = g.tolist(), h.tolist()
         violation_list = np.rint(violations).astype(np.int64).tolist()
         best_g, node_of, reopen = self.best_g, self.node_of, self.reopen
+        closer_by = None if self.crisp else options.min_improvement
         self.generated += k
         for r, action in enumerate(candidates.tolist()):
             key, g_child = keys[r], g_list[r]
             known = best_g.get(key)
-            if known is not None:
+            if known is not None and not (
+                closer_by is not None and g_child <= known and h_list[r] < nodes.h[node_of[key]] - closer_by
+            ):
                 if g_child >= known:
                     continue
                 if not reopen:
@@ -332,7 +359,7 @@ class _Search:
                 self.best_improved = True
                 self.monitor.check(self.expanded, self.generated)
                 self.monitor.report(f"best distance {h_list[r]:.4f} at g {g_child}")
-            if self.goal_at_generation and violation_list[r] == 0:
+            if self.goal_at_generation and self.stops_at(child):
                 return child
             self.push(child)
         return None

@@ -21,6 +21,7 @@ arity, types) are :mod:`probplan.pddl.check`; the ``load_*`` functions run them.
 from __future__ import annotations
 
 import bisect
+import codecs
 import gc
 import os
 import re
@@ -121,10 +122,12 @@ def load_problem(path: str | os.PathLike[str], domain: Domain | None = None) -> 
 
 
 def read_source(path: str | os.PathLike[str], kind: str = "input") -> str:
-    """A PDDL file's text; a missing or unreadable file is an input error naming the path.
+    """A file's text (PDDL, a JSON problem, a plan); a missing or unreadable file is an
+    input error naming the path.
 
     Old IPC files carry Latin-1 bytes in comments, so undecodable UTF-8 falls back to
-    Latin-1 rather than failing on a comment.
+    Latin-1 rather than failing on a comment.  A byte-order mark (UTF-8, as Windows editors
+    write it, or UTF-16) says how to decode and is not part of the text.
     """
     try:
         data = Path(path).read_bytes()
@@ -134,6 +137,13 @@ def read_source(path: str | os.PathLike[str], kind: str = "input") -> str:
         raise InputError(f"cannot read {kind} file '{path}': it is a directory") from None
     except OSError as error:
         raise InputError(f"cannot read {kind} file '{path}': {error.strerror}") from None
+    if data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        try:
+            return data.decode("utf-16")
+        except UnicodeDecodeError:
+            raise InputError(f"cannot read {kind} file '{path}': invalid UTF-16 after its byte-order mark") from None
+    if data.startswith(codecs.BOM_UTF8):
+        data = data[len(codecs.BOM_UTF8) :]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError:
@@ -219,16 +229,20 @@ def _parse(text: str, file: str, start: str) -> Any:
     (visitall problem40 in a fresh process: 94 ms instead of 83, more when earlier
     trees are still alive).
     """
+    text = text.removeprefix("\ufeff")  # a byte-order mark: editors count no column for it
     collecting = gc.isenabled()
     gc.disable()
     try:
         with _lock, _source_context({file: text}):
             parser, builder = _get_parser()
             builder.file = file
+            builder.depths = {}
             try:
                 return parser.parse(_lower(text), start=start)
             except UnexpectedInput as error:
                 raise _syntax_error(error, text, file, start) from None
+            finally:
+                builder.depths = {}
     finally:
         if collecting:
             gc.enable()
@@ -259,11 +273,43 @@ class _FunctionSkeleton(NamedTuple):
 
 _NEGATIVE_INIT = object()  # "(not (p))" in :init says what the closed world already says
 
+# How deep conditions and effects may nest, each connective, quantifier and effect one level
+# (docs/pddl.md).  The stages after parsing (checks, normalisation, grounding, validation,
+# formatting) walk the tree recursively, 2 to 4 Python frames a level, and Python stops at
+# 1000 frames: 250 nested (and ...) ended in RecursionError.  IPC files nest at most 11
+# deep; at 100 every stage works with 450 frames of the caller's to spare (measured for
+# each connective, quantifier and effect alone and mixed, in preconditions, goals, derived
+# predicates and effects).
+MAX_NESTING = 100
+
 
 class _TreeBuilder(Transformer):  # type: ignore[type-arg]
     """Lark callbacks, one per grammar rule, called bottom-up while parsing."""
 
     file = "<input>"
+
+    def __init__(self) -> None:
+        super().__init__()
+        # id -> (node, nesting depth) of the parse's conditions and effects; the entry keeps
+        # the node alive, so an id is never reused for another node during one parse
+        self.depths: dict[int, tuple[Any, int]] = {}
+
+    def _nested(self, node: Any, children: list[Any], keyword: Token) -> Any:
+        """``node``, one level deeper than its deepest child; past MAX_NESTING unsupported."""
+        depths = self.depths
+        depth = 1
+        for child in children:
+            entry = depths.get(id(child))
+            if entry is not None and entry[0] is child and entry[1] >= depth:
+                depth = entry[1] + 1
+        if depth > MAX_NESTING:
+            raise UnsupportedFeature(
+                f"conditions and effects nested more than {MAX_NESTING} levels deep are not "
+                f"supported (this '{keyword.value}' is level {depth} from the inside)",
+                self._at(keyword),
+            )
+        depths[id(node)] = (node, depth)
+        return node
 
     def _at(self, token: Token) -> SourceLocation:
         return SourceLocation(self.file, token.line, token.column)  # type: ignore[arg-type]
@@ -436,22 +482,27 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
         return TRUE
 
     def conjunction(self, children: list[Any]) -> And:
-        return And(_with_atom_runs(self.file, children[1:], None), self._at(children[0]))
+        node = And(_with_atom_runs(self.file, children[1:], None), self._at(children[0]))
+        return self._nested(node, children, children[0])
 
     def disjunction(self, children: list[Any]) -> Or:
-        return Or(_with_atom_runs(self.file, children[1:], None), self._at(children[0]))
+        node = Or(_with_atom_runs(self.file, children[1:], None), self._at(children[0]))
+        return self._nested(node, children, children[0])
 
     def negation(self, children: list[Any]) -> Not:
-        return Not(children[1], self._at(children[0]))
+        return self._nested(Not(children[1], self._at(children[0])), children, children[0])
 
     def implication(self, children: list[Any]) -> Imply:
-        return Imply(children[1], children[2], self._at(children[0]))
+        node = Imply(children[1], children[2], self._at(children[0]))
+        return self._nested(node, children, children[0])
 
     def existential(self, children: list[Any]) -> Exists:
-        return Exists(children[1], children[2], self._at(children[0]))
+        node = Exists(children[1], children[2], self._at(children[0]))
+        return self._nested(node, children, children[0])
 
     def universal(self, children: list[Any]) -> Forall:
-        return Forall(children[1], children[2], self._at(children[0]))
+        node = Forall(children[1], children[2], self._at(children[0]))
+        return self._nested(node, children, children[0])
 
     def comparison(self, children: list[Any]) -> Atom:
         operator, left, right = children
@@ -486,16 +537,18 @@ class _TreeBuilder(Transformer):  # type: ignore[type-arg]
 
     def effect_conjunction(self, children: list[Any]) -> AndEffect:
         effects = _with_atom_runs(self.file, children[1:], AddEffect)
-        return AndEffect(effects, self._at(children[0]))
+        return self._nested(AndEffect(effects, self._at(children[0])), children, children[0])
 
     def delete_effect(self, children: list[Any]) -> DeleteEffect:
         return DeleteEffect(children[1], self._at(children[0]))
 
     def universal_effect(self, children: list[Any]) -> ForallEffect:
-        return ForallEffect(children[1], children[2], self._at(children[0]))
+        node = ForallEffect(children[1], children[2], self._at(children[0]))
+        return self._nested(node, children, children[0])
 
     def conditional_effect(self, children: list[Any]) -> WhenEffect:
-        return WhenEffect(children[1], children[2], self._at(children[0]))
+        node = WhenEffect(children[1], children[2], self._at(children[0]))
+        return self._nested(node, children, children[0])
 
     def numeric_effect(self, children: list[Any]) -> IncreaseCost:
         operator, target, amount = children

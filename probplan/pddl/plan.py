@@ -40,7 +40,7 @@ _SPACE = re.compile(r"\s*")
 def parse_plan(text: str, file: str = "<plan>") -> tuple[PlanStep, ...]:
     """The steps of a plan text, in order."""
     steps = []
-    for number, line in enumerate(text.splitlines(), start=1):
+    for number, line in enumerate(text.removeprefix("\ufeff").splitlines(), start=1):
         step = _parse_line(line, number, file)
         if step is not None:
             steps.append(step)

@@ -1,12 +1,17 @@
 """Inputs that used to crash (exit 35) or mislead, each with its documented exit code now.
 
-Nesting deeper than the stages can recurse refused where it is written; byte-order marks
-read.
+The plan file checked before the search; a JSON object for every exit with ``--json``;
+nesting deeper than the stages can recurse refused where it is written; byte-order marks
+read; --discretize refusing a PDDL problem by name; ``probplan demo --help`` without
+pybullet's banner.
 """
 
 from __future__ import annotations
 
 import codecs
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -26,6 +31,81 @@ def run(capsys, *argv: str) -> tuple[int, str, str]:
     code = main(list(argv))
     out, err = capsys.readouterr()
     return code, out, err
+
+
+# --- the plan file -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("where", "reason"),
+    [("missing/dir/x.plan", "there is no directory"), (".", "it is a directory")],
+)
+def test_an_unwritable_plan_file_is_an_input_error_before_the_search(capsys, tmp_path, where, reason):
+    path = str(tmp_path / where)
+    code, out, err = run(capsys, "solve", DOMAIN, STACK3, "--plan-file", path)
+    assert code == 31 and out == ""
+    assert f"cannot write the plan file '{path}': {reason}" in err
+    assert "expanded" not in err  # no search ran
+
+
+def test_a_plan_file_that_fails_after_the_search_leaves_the_plan_on_stdout(capsys):
+    code, out, err = run(capsys, "solve", DOMAIN, STACK3, "--plan-file", "/dev/full", "--quiet")
+    assert code == 31
+    assert out == PLAN + "; cost = 6 (unit cost)\n"
+    assert "cannot write the plan file '/dev/full'" in err and "the plan is on stdout" in err
+    code, out, _ = run(capsys, "solve", DOMAIN, STACK3, "--plan-file", "/dev/full", "--json")
+    result = json.loads(out)
+    assert code == 31 and result["status"] == "input-error" and len(result["plan"]) == 6
+    assert "cannot write the plan file" in result["error"]
+
+
+# --- one JSON object for every exit ----------------------------------------------------------
+
+
+def _json_failure(capsys, *argv: str) -> tuple[int, dict]:
+    code, out, err = run(capsys, *argv, "--json")
+    assert out.count("\n") == 1, out  # one object, one line
+    assert err  # the message is on stderr for a person too
+    return code, json.loads(out)
+
+
+def test_json_reports_an_input_error_with_its_location(capsys, tmp_path):
+    bad = tmp_path / "bad.pddl"
+    bad.write_text(
+        "(define (problem p) (:domain blocksworld) (:objects a - block)\n"
+        " (:init (clean a)) (:goal (clear a)))"
+    )
+    for command in ("solve", "ground"):
+        code, result = _json_failure(capsys, command, DOMAIN, str(bad))
+        assert code == 31 and result["status"] == "input-error"
+        assert "undefined predicate 'clean'" in result["error"]
+        assert result["location"] == {"file": str(bad), "line": 2, "column": 10}
+    code, result = _json_failure(capsys, "solve", DOMAIN, str(bad))
+    assert (result["plan"], result["cost"], result["expanded"]) == (None, None, 0)  # solve's contract
+
+
+def test_json_reports_unsupported_features_missing_files_and_bad_command_lines(capsys, tmp_path):
+    durative = tmp_path / "d.pddl"
+    durative.write_text("(define (domain d) (:durative-action a :parameters ()))")
+    code, result = _json_failure(capsys, "ground", str(durative), STACK3)
+    assert code == 34 and result["status"] == "unsupported" and result["location"]["line"] == 1
+    code, result = _json_failure(capsys, "validate", DOMAIN, STACK3, str(tmp_path / "none.plan"))
+    assert code == 31 and "no such file" in result["error"] and result["location"] is None
+    code, result = _json_failure(capsys, "solve", DOMAIN)
+    assert code == 31 and "arguments are required: problem" in result["error"]
+    code, result = _json_failure(capsys, "simulate", DOMAIN, STACK3_JSON, str(tmp_path / "none.plan"))
+    assert code == 31 and result["status"] == "input-error"
+
+
+def test_json_reports_an_internal_error(capsys, monkeypatch):
+    import probplan.commands.ground as ground_command
+
+    def broken(args):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(ground_command, "run", broken)
+    code, result = _json_failure(capsys, "ground", DOMAIN, STACK3)
+    assert code == 35 and result["status"] == "internal-error" and "ZeroDivisionError" in result["error"]
 
 
 # --- nesting ---------------------------------------------------------------------------------
@@ -132,3 +212,27 @@ def test_columns_after_a_byte_order_mark_are_the_editors(capsys, tmp_path):
     code, _, err = run(capsys, "ground", DOMAIN, str(problem))
     assert code == 31 and f"{problem}:1:51: error: undefined predicate 'clean'" in err
     assert parse_problem("\ufeff(define (problem p) (:domain d) (:goal (and)))").name == "p"  # text too
+
+
+# --- JSON problems through ground; simulate and --discretize on PDDL problems -----------------
+
+
+def test_belief_options_on_a_pddl_problem_are_input_errors(capsys):
+    code, out, err = run(capsys, "solve", DOMAIN, STACK3, "--discretize", "0.5")
+    assert code == 31 and out == ""
+    assert "--discretize applies to probabilistic (.json) problems only" in err and STACK3 in err
+    code, _, err = run(capsys, "solve", DOMAIN, STACK3, "--goal-tolerance", "0.2", "--require-goal")
+    assert code == 31 and "--goal-tolerance and --require-goal apply to" in err
+    assert run(capsys, "solve", DOMAIN, STACK3, "--quiet")[0] == 0  # the defaults are no option
+
+
+# --- demo --------------------------------------------------------------------------------------
+
+
+def test_demo_help_prints_its_usage_only():
+    pytest.importorskip("pybullet")
+    result = subprocess.run(
+        [sys.executable, "-m", "probplan.cli", "demo", "--help"], capture_output=True, text=True
+    )
+    assert result.returncode == 0 and result.stdout.startswith("usage: probplan demo")
+    assert result.stderr == ""  # pybullet prints its build date on stderr when imported

@@ -4,11 +4,16 @@ Shared by the discrete and the belief ``solve`` paths so both keep the same cont
 (docs/cli.md): the plan on stdout, one ``(action arg ...)`` per line, then
 ``; cost = N (unit cost)`` or ``(general cost)``; statistics on stderr; with ``--json``,
 one object with status, plan, cost, expanded, generated and per-stage times.
+
+``--plan-file`` is checked before any work (:func:`check_plan_file`): a plan found after
+an hour's search must not be lost to a typo in a path.  Should writing still fail (the disk
+full, the directory gone), the plan is printed all the same and the run exits 31.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -16,7 +21,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from probplan.outcome import SearchResult
+from probplan.errors import EXIT_INPUT_ERROR, InputError, ProbplanError, SourceLocation
+from probplan.outcome import SearchResult, Status
 from probplan.task import Task
 
 
@@ -47,6 +53,46 @@ def to_stderr(prefix: str = "") -> Callable[[str], None]:
     return print_line
 
 
+def location_json(location: SourceLocation | None) -> dict[str, Any] | None:
+    """A location as the JSON outputs give it."""
+    if location is None:
+        return None
+    return {"file": location.file, "line": location.line, "column": location.column}
+
+
+def error_json(error: ProbplanError) -> dict[str, Any]:
+    """What the JSON outputs say about an error: its message and where, if anywhere."""
+    return {"error": error.message, "location": location_json(error.location)}
+
+
+def check_plan_file(path: str) -> None:
+    """An input error now if the plan could not be written to ``path`` later."""
+    target = Path(path)
+    directory = target.parent
+    if target.is_dir():
+        reason = "it is a directory"
+    elif not directory.exists():
+        reason = f"there is no directory '{directory}'"
+    elif not directory.is_dir():
+        reason = f"'{directory}' is not a directory"
+    elif not os.access(target if target.exists() else directory, os.W_OK):
+        reason = "permission denied"
+    else:
+        return
+    raise InputError(f"cannot write the plan file '{path}': {reason}")
+
+
+def _write_plan_file(path: str, text: str) -> InputError | None:
+    """Write the plan; the error, if writing failed after all (checked before the search)."""
+    try:
+        Path(path).write_text(text)
+    except OSError as error:
+        return InputError(
+            f"cannot write the plan file '{path}': {error.strerror or error}; the plan is on stdout"
+        )
+    return None
+
+
 def plan_text(task: Task, plan: tuple[int, ...], cost: int) -> str:
     kind = "general cost" if task.has_costs else "unit cost"
     lines = [task.actions[i].name for i in plan]
@@ -67,11 +113,10 @@ def emit(
     """Print the outcome per the contract and return the exit code."""
     solved = result.status.has_plan and result.plan is not None and task is not None
     text = plan_text(task, result.plan, result.cost or 0) if solved else None  # type: ignore[arg-type]
-    if text is not None and plan_file:
-        Path(plan_file).write_text(text)
+    failure = _write_plan_file(plan_file, text) if text is not None and plan_file else None
     if as_json:
         out: dict[str, Any] = {
-            "status": result.status.value,
+            "status": Status.INPUT_ERROR.value if failure else result.status.value,
             "plan": [task.actions[i].name for i in result.plan] if solved else None,  # type: ignore
             "cost": result.cost if solved else None,
             "expanded": result.expanded,
@@ -81,6 +126,8 @@ def emit(
         out.update(result.statistics)
         if extra:
             out.update(extra)
+        if failure:
+            out.update(error_json(failure))
         print(json.dumps(out))
     else:
         if text is not None:
@@ -91,4 +138,8 @@ def emit(
                 f"; {result.status.value}: expanded {result.expanded}, generated {result.generated}; {stats}",
                 file=sys.stderr,
             )
+    if failure:
+        sys.stdout.flush()
+        print(failure, file=sys.stderr)
+        return EXIT_INPUT_ERROR
     return result.status.exit_code

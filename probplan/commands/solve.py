@@ -22,7 +22,8 @@ import argparse
 import resource
 import signal
 
-from probplan.commands.report import StageTimes, emit, to_stderr
+from probplan.commands.report import StageTimes, check_plan_file, emit, to_stderr
+from probplan.errors import InputError
 from probplan.outcome import Limits, SearchResult, Status
 from probplan.search import (
     DEFAULT_SEARCH,
@@ -35,6 +36,8 @@ from probplan.search import (
 from probplan.search.monitor import OutOfTime
 
 _ALARM_GRACE = 0.25  # seconds past the deadline before the timer interrupts a stage
+# the contract's keys in the --json object of a run that failed before a search (probplan.cli)
+JSON_ERROR_FIELDS = {"plan": None, "cost": None, "expanded": 0, "generated": 0, "time": {}}
 
 
 def _positive(kind: type):
@@ -87,10 +90,28 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress, statistics or warnings on stderr")
+    classical = {action.dest for action in parser._actions}
     add_arguments(parser)
+    # the belief planner's options, so that a .pddl problem can refuse them by name
+    belief = [(a.option_strings[0], a.dest, a.default) for a in parser._actions if a.dest not in classical]
+    parser.set_defaults(belief_options=tuple(belief))
+
+
+def _refuse_belief_options(args: argparse.Namespace) -> None:
+    given = [option for option, dest, default in args.belief_options if getattr(args, dest) != default]
+    if given:
+        verb = "applies" if len(given) == 1 else "apply"
+        raise InputError(
+            f"{' and '.join(given)} {verb} to probabilistic (.json) problems only, and "
+            f"'{args.problem}' is a PDDL problem (docs/belief.md describes the .json format)"
+        )
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.plan_file:  # before the search: its plan must not be lost to a bad path
+        check_plan_file(args.plan_file)
+    if not args.problem.lower().endswith(".json"):
+        _refuse_belief_options(args)
     if args.memory_limit is not None:
         _limit_memory(args.memory_limit)
     limits = Limits()

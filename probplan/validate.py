@@ -14,10 +14,11 @@ tests each conjunct of its body as soon as the variables it reads are bound, so 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
+from probplan.errors import SourceLocation
 from probplan.pddl import syntax as ast
 
 GroundAtom = tuple[str, tuple[str, ...]]
@@ -37,6 +38,8 @@ class Validation:
     steps: int  # how many actions were applied
     reason: str | None = None  # why not, naming the step, the action and the condition
     failed_step: int | None = None  # 1-based
+    location: SourceLocation | None = None  # the failed step in the plan file, when known
+    unmet_goals: tuple[str, ...] = ()  # every goal condition that does not hold at the end
 
 
 class LiftedWorld:
@@ -103,23 +106,35 @@ class LiftedWorld:
         cached = self._quantifiers.get(id(cond))
         if cached is None or cached[0] is not cond:  # the entry keeps cond alive: ids stay unique
             cached = self._quantifiers[id(cond)] = (cond, _Quantifier.of(cond))
-        witness = self._witness(cached[1], 0, env, state)
+        witness = self._witness(cached[1], env, state)
         return witness if isinstance(cond, ast.Exists) else not witness
 
-    def _witness(
-        self, quantifier: _Quantifier, bound: int, env: dict[str, str], state: set[GroundAtom]
-    ) -> bool:
-        """Whether a binding of the quantifier's variables from ``bound`` on satisfies its
-        conjuncts, given those before ``bound`` in ``env``."""
-        if not all(self.holds(c, env, state) for c in quantifier.stages[bound]):
+    def _witness(self, quantifier: _Quantifier, env: dict[str, str], state: set[GroundAtom]) -> bool:
+        """Whether a binding of the quantifier's variables satisfies its conjuncts.
+
+        Depth-first over the variables in order, with a stack of the values left to try for
+        each bound one rather than a call per variable: a quantifier (or a run of merged
+        ones) may have more variables than Python has frames.
+        """
+        params, stages = quantifier.params, quantifier.stages
+        if not all(self.holds(c, env, state) for c in stages[0]):
             return False
-        if bound == len(quantifier.params):
+        if not params:
             return True
-        param = quantifier.params[bound]
-        return any(
-            self._witness(quantifier, bound + 1, {**env, param.name: value}, state)
-            for value in self.members(param.types)
-        )
+        env = dict(env)
+        untried = [iter(self.members(params[0].types))]
+        while untried:
+            bound = len(untried)  # binding params[bound - 1]
+            value = next(untried[-1], None)
+            if value is None:
+                untried.pop()
+                continue
+            env[params[bound - 1].name] = value
+            if all(self.holds(c, env, state) for c in stages[bound]):
+                if bound == len(params):
+                    return True
+                untried.append(iter(self.members(params[bound].types)))
+        return False
 
     def bindings(self, params: Sequence[ast.TypedName], env: dict[str, str]):
         for values in itertools.product(*(self.members(p.types) for p in params)):
@@ -129,15 +144,21 @@ class LiftedWorld:
 
     def unmet(self, cond: ast.Condition, env: dict[str, str], state: set[GroundAtom]) -> str:
         """The first conjunct that fails, as ground PDDL text, for the error message."""
+        return next(self.all_unmet(cond, env, state))
+
+    def all_unmet(self, cond: ast.Condition, env: dict[str, str], state: set[GroundAtom]) -> Iterator[str]:
+        """Every conjunct that fails (a universal's failing instances each), as ground PDDL
+        text, in the order of the condition; nothing if it holds."""
         if isinstance(cond, ast.And):
             for c in cond.args:
                 if not self.holds(c, env, state):
-                    return self.unmet(c, env, state)
-        if isinstance(cond, ast.Forall):
+                    yield from self.all_unmet(c, env, state)
+        elif isinstance(cond, ast.Forall):
             for inner in self.bindings(cond.params, env):
                 if not self.holds(cond.body, inner, state):
-                    return self.unmet(cond.body, inner, state)
-        return _show(cond, env)
+                    yield from self.all_unmet(cond.body, inner, state)
+        elif not self.holds(cond, env, state):
+            yield _show(cond, env)
 
     # --- derived predicates ----------------------------------------------------------------
 
@@ -234,13 +255,14 @@ def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep])
     steps = list(plan)
     for number, step in enumerate(steps, start=1):
         where = f"step {number}, {_show_step(step)}"
+        location = getattr(step, "location", None)  # plan steps read from a file have one
 
         def invalid(reason: str) -> Validation:
-            return Validation(False, cost, number - 1, f"{where}: {reason}", number)  # noqa: B023
+            return Validation(False, cost, number - 1, f"{where}: {reason}", number, location)  # noqa: B023
 
         action = world.actions.get(step.name.lower())
         if action is None:
-            return invalid(f"no action named '{step.name}'")
+            return invalid(f"no action named '{step.name}'{_known(step.name.lower(), world.actions)}")
         if len(step.args) != len(action.params):
             return invalid(
                 f"'{action.name}' takes {len(action.params)} arguments, the plan gives {len(step.args)}"
@@ -248,8 +270,13 @@ def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep])
         args = tuple(arg.lower() for arg in step.args)
         for param, arg in zip(action.params, args):
             if arg not in world.members(param.types):
+                from probplan.pddl.check import did_you_mean  # only the error message needs it
+
+                objects = world.members((ast.OBJECT_TYPE,))
+                close = "" if arg in objects else did_you_mean(arg, objects)  # a typo, not a type
                 return invalid(
-                    f"argument {param.name} = '{arg}' is not an object of type {' or '.join(param.types)}"
+                    f"argument {param.name} = '{arg}' is not an object of type "
+                    f"{' or '.join(param.types)}{close}"
                 )
         try:
             outcome = world.step(action.name, args, basic)
@@ -263,9 +290,24 @@ def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep])
         cost += increase if uses_metric else 1
     state = world.with_derived(basic)
     if not world.holds(problem.goal, {}, state):
-        unmet = world.unmet(problem.goal, {}, state)
-        return Validation(False, cost, len(steps), f"after the last step: goal {unmet} does not hold")
+        unmet = tuple(world.all_unmet(problem.goal, {}, state))
+        if len(unmet) == 1:
+            reason = f"after the last step: goal {unmet[0]} does not hold"
+        else:
+            reason = f"after the last step: {len(unmet)} goal conditions do not hold: {', '.join(unmet)}"
+        return Validation(False, cost, len(steps), reason, unmet_goals=unmet)
     return Validation(True, cost, len(steps))
+
+
+def _known(name: str, actions: dict[str, ast.ActionDef]) -> str:
+    """The closest action names, or the domain's actions when none is close."""
+    from probplan.pddl.check import did_you_mean
+
+    close = did_you_mean(name, actions, n=3)
+    if close:
+        return close
+    listed = ", ".join(sorted(actions)[:8]) + (", ..." if len(actions) > 8 else "")
+    return f" (the domain's actions: {listed or 'none'})"
 
 
 # --- helpers ----------------------------------------------------------------------------------

@@ -2,8 +2,9 @@
 
 The plan file checked before the search; a JSON object for every exit with ``--json``;
 nesting deeper than the stages can recurse refused where it is written; byte-order marks
-read; --discretize refusing a PDDL problem by name; ``probplan demo --help`` without
-pybullet's banner.
+read; simulate and --discretize refusing a PDDL problem by name; validate's plan-file
+locations, suggestions and every unmet goal; ``probplan demo --help`` without pybullet's
+banner.
 """
 
 from __future__ import annotations
@@ -217,6 +218,14 @@ def test_columns_after_a_byte_order_mark_are_the_editors(capsys, tmp_path):
 # --- JSON problems through ground; simulate and --discretize on PDDL problems -----------------
 
 
+def test_simulate_names_a_pddl_problem_as_the_wrong_kind(capsys, tmp_path):
+    plan = tmp_path / "plan.txt"
+    plan.write_text(PLAN)
+    code, _, err = run(capsys, "simulate", DOMAIN, STACK3, str(plan))
+    assert code == 31 and "simulate attempts a plan on a belief" in err and f"'{STACK3}'" in err
+    assert "invalid JSON" not in err
+
+
 def test_belief_options_on_a_pddl_problem_are_input_errors(capsys):
     code, out, err = run(capsys, "solve", DOMAIN, STACK3, "--discretize", "0.5")
     assert code == 31 and out == ""
@@ -224,6 +233,51 @@ def test_belief_options_on_a_pddl_problem_are_input_errors(capsys):
     code, _, err = run(capsys, "solve", DOMAIN, STACK3, "--goal-tolerance", "0.2", "--require-goal")
     assert code == 31 and "--goal-tolerance and --require-goal apply to" in err
     assert run(capsys, "solve", DOMAIN, STACK3, "--quiet")[0] == 0  # the defaults are no option
+
+
+# --- validate ----------------------------------------------------------------------------------
+
+
+def test_validate_locates_an_unknown_action_in_the_plan_file_and_suggests_names(capsys, tmp_path):
+    plan = tmp_path / "plan.txt"
+    plan.write_text("(unstack c a)\n  (pickup b)\n")
+    code, out, _ = run(capsys, "validate", DOMAIN, STACK3, str(plan))
+    assert code == 1
+    reason = "step 2, (pickup b): no action named 'pickup' (did you mean 'pick-up'?)"
+    assert out == f"{plan}:2:3: plan invalid: {reason}\n"
+    code, out, _ = run(capsys, "validate", DOMAIN, STACK3, str(plan), "--json")
+    result = json.loads(out)
+    assert result["location"] == {"file": str(plan), "line": 2, "column": 3} and result["failed_step"] == 2
+    plan.write_text("(fly a)\n(pick-up aa)\n")
+    _, out, _ = run(capsys, "validate", DOMAIN, STACK3, str(plan))
+    assert "(the domain's actions: pick-up, put-down, stack, unstack)" in out  # nothing close
+    plan.write_text("(pick-up aa)\n")
+    _, out, _ = run(capsys, "validate", DOMAIN, STACK3, str(plan))
+    assert "'aa' is not an object of type block (did you mean 'a'?)" in out
+
+
+def test_validate_lists_every_unmet_goal(capsys, tmp_path):
+    plan = tmp_path / "plan.txt"
+    plan.write_text("(unstack c a)\n")
+    code, out, _ = run(capsys, "validate", DOMAIN, STACK3, str(plan), "--json")
+    result = json.loads(out)
+    assert code == 1 and result["unmet_goals"] == ["(on a b)", "(on b c)"]
+    assert result["reason"] == "after the last step: 2 goal conditions do not hold: (on a b), (on b c)"
+    domain, problem = api.load(DOMAIN, STACK3)
+    one_left = api.validate(domain, problem, PLAN.splitlines()[:4])
+    assert one_left.unmet_goals == ("(on a b)",) and one_left.reason.endswith("goal (on a b) does not hold")
+
+
+def test_validate_takes_quantifiers_with_more_variables_than_python_has_frames():
+    variables = " ".join(f"?v{i}" for i in range(1500))
+    domain = parse_domain(f"""(define (domain wide) (:requirements :adl) (:types one)
+      (:predicates (p ?x - one) (done))
+      (:action finish :parameters () :precondition (exists ({variables} - one) (and (p ?v0) (p ?v1499)))
+        :effect (done)))""")
+    problem = parse_problem(
+        "(define (problem w) (:domain wide) (:objects k - one) (:init (p k)) (:goal (done)))"
+    )
+    assert api.validate(domain, problem, ["(finish)"]).valid
 
 
 # --- demo --------------------------------------------------------------------------------------

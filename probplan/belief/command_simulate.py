@@ -22,6 +22,7 @@ from probplan.belief.model import compile_model
 from probplan.errors import InputError
 from probplan.jsonproblem import ProbabilisticProblem, fits, ground_json_problem, load_json_problem
 from probplan.pddl import syntax as ast
+from probplan.pddl.check import did_you_mean
 from probplan.pddl.parser import load_domain, read_source
 from probplan.pddl.plan import PlanStep, parse_plan
 
@@ -34,6 +35,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if not args.problem.lower().endswith(".json"):  # as solve and ground tell the kinds apart
+        raise InputError(
+            f"simulate attempts a plan on a belief, so its problem is a probabilistic JSON "
+            f"problem (a .json file, docs/belief.md); '{args.problem}' is not one"
+        )
     domain = load_domain(args.domain)
     problem = load_json_problem(args.problem, domain)
     steps = parse_plan(read_source(args.plan, "plan"), args.plan)
@@ -74,7 +80,10 @@ def _resolve(
     definition = next((a for a in domain.actions if a.name == action), None)
     if definition is None:
         known = ", ".join(a.name for a in domain.actions)
-        raise InputError(f"unknown action {step.name!r} (the domain's actions: {known})", step.location)
+        close = did_you_mean(action, [a.name for a in domain.actions], n=3)
+        raise InputError(
+            f"unknown action {step.name!r}{close} (the domain's actions: {known})", step.location
+        )
     if len(args) != len(definition.params):
         raise InputError(
             f"{name}: {action!r} takes {len(definition.params)} argument(s), found {len(args)}",
@@ -83,7 +92,7 @@ def _resolve(
     types = problem.object_types(domain)
     for arg, param in zip(args, definition.params, strict=True):
         if arg not in types:
-            raise InputError(f"{name}: unknown object {arg!r}", step.location)
+            raise InputError(f"{name}: unknown object {arg!r}{did_you_mean(arg, types)}", step.location)
         if not fits(domain, types[arg], param.types):
             raise InputError(
                 f"{name}: object {arg!r} of type {' or '.join(types[arg])} does not fit "

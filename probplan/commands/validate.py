@@ -9,6 +9,7 @@ import argparse
 import json
 
 from probplan import api
+from probplan.commands.report import location_json
 from probplan.errors import EXIT_INVALID_PLAN
 
 
@@ -23,6 +24,7 @@ def run(args: argparse.Namespace) -> int:
     domain, problem = api.load(args.domain, args.problem)
     plan = api.load_plan(args.plan)
     result = api.validate(domain, problem, plan)
+    where = result.location
     if args.json:
         print(
             json.dumps(
@@ -32,11 +34,13 @@ def run(args: argparse.Namespace) -> int:
                     "steps": result.steps,
                     "reason": result.reason,
                     "failed_step": result.failed_step,
+                    "location": location_json(where),
+                    "unmet_goals": list(result.unmet_goals),
                 }
             )
         )
     elif result.valid:
         print(f"plan valid: {result.steps} steps, cost {result.cost}")
     else:
-        print(f"plan invalid: {result.reason}")
+        print(f"{where}: plan invalid: {result.reason}" if where else f"plan invalid: {result.reason}")
     return 0 if result.valid else EXIT_INVALID_PLAN

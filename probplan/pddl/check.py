@@ -81,17 +81,27 @@ def check_problem(domain: Domain, problem: Problem) -> None:
 # --- names and types -------------------------------------------------------------------
 
 
-def closest_name(name: str, candidates: Iterable[str]) -> str | None:
-    """The candidate a misspelt name most likely meant, if one is close enough."""
+def closest_names(name: str, candidates: Iterable[str], n: int = 1) -> list[str]:
+    """The (up to ``n``) candidates a misspelt name most likely meant, closest first."""
     import difflib  # only error messages need it; start-up time counts
 
-    matches = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return difflib.get_close_matches(name, list(candidates), n=n, cutoff=0.6)
+
+
+def closest_name(name: str, candidates: Iterable[str]) -> str | None:
+    """The candidate a misspelt name most likely meant, if one is close enough."""
+    matches = closest_names(name, candidates)
     return matches[0] if matches else None
 
 
-def _suggestion(name: str, candidates: Iterable[str]) -> str:
-    match = closest_name(name, candidates)
-    return f" (did you mean {match!r}?)" if match else ""
+def did_you_mean(name: str, candidates: Iterable[str], n: int = 1) -> str:
+    """`` (did you mean 'x'?)`` (or ``'x' or 'y'``) for a message, or nothing if none is close."""
+    matches = closest_names(name, candidates, n)
+    if not matches:
+        return ""
+    quoted = [repr(m) for m in matches]
+    listed = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+    return f" (did you mean {listed}?)"
 
 
 def _listing(names: Iterable[str], limit: int = 8) -> str:
@@ -166,7 +176,7 @@ class _TypeHierarchy:
         for index, type_name in enumerate(name.types):
             if type_name not in self.parents:
                 raise InputError(
-                    f"undefined type {type_name!r}{_suggestion(type_name, self.parents)}: "
+                    f"undefined type {type_name!r}{did_you_mean(type_name, self.parents)}: "
                     f"expected a type declared in (:types ...) ({_listing(self.parents)})",
                     _type_location(name, index),
                 )
@@ -209,7 +219,7 @@ class _Names:
         else:
             what, expected = "constant", "a constant of (:constants ...) or a parameter (?name)"
         return InputError(
-            f"undefined {what} {term.name!r}{_suggestion(term.name, self.types)}: expected {expected}",
+            f"undefined {what} {term.name!r}{did_you_mean(term.name, self.types)}: expected {expected}",
             term.location,
         )
 
@@ -333,7 +343,7 @@ class _DomainContext:
     def undefined_predicate(self, atom: Atom) -> InputError:
         return InputError(
             f"undefined predicate {atom.predicate!r}"
-            f"{_suggestion(atom.predicate, self.predicates)}: expected a predicate "
+            f"{did_you_mean(atom.predicate, self.predicates)}: expected a predicate "
             f"declared in (:predicates ...) ({_listing(self.predicates)})",
             atom.location,
         )
@@ -409,7 +419,7 @@ class _DomainContext:
         signature = self.functions.get(term.name)
         if signature is None:
             raise InputError(
-                f"undefined function {term.name!r}{_suggestion(term.name, self.functions)}: "
+                f"undefined function {term.name!r}{did_you_mean(term.name, self.functions)}: "
                 f"expected a function declared in (:functions ...) ({_listing(self.functions)})",
                 term.location,
             )
@@ -458,7 +468,7 @@ class _Scope:
         if variable.name not in self.variables:
             bound = ", ".join(sorted(self.variables)) or "none"
             raise InputError(
-                f"undefined variable {variable.name!r}{_suggestion(variable.name, self.variables)}"
+                f"undefined variable {variable.name!r}{did_you_mean(variable.name, self.variables)}"
                 f": expected a parameter of {self.owner} or a variable of an enclosing "
                 f"quantifier (bound here: {bound})",
                 variable.location,
@@ -646,7 +656,7 @@ def requirement_warnings(domain: Domain, problem: Problem | None = None) -> tupl
                 warnings.append(
                     RequirementWarning(
                         f"type {parent!r} is only used as a parent; taken as a type below 'object'"
-                        f"{_suggestion(parent, declared_types - {parent})}",
+                        f"{did_you_mean(parent, declared_types - {parent})}",
                         where,
                     )
                 )
@@ -658,7 +668,7 @@ def requirement_warnings(domain: Domain, problem: Problem | None = None) -> tupl
         if flag not in KNOWN_REQUIREMENTS:
             warnings.append(
                 RequirementWarning(
-                    f"unknown requirement {flag!r}{_suggestion(flag, KNOWN_REQUIREMENTS)}",
+                    f"unknown requirement {flag!r}{did_you_mean(flag, KNOWN_REQUIREMENTS)}",
                     location,
                 )
             )

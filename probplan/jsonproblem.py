@@ -25,17 +25,25 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from probplan.belief.goal import WANTED_TRUE_FROM, GoalDistribution
 from probplan.errors import InputError, SourceLocation, source_context
 from probplan.pddl import syntax as ast
+from probplan.pddl.check import did_you_mean
 from probplan.task import Task
+
+if TYPE_CHECKING:  # the grounder is imported when a problem is grounded
+    from probplan.ground import GroundingStatistics
 
 SECTIONS = ("problem", "domain", "objects", "init", "goal")
 REQUIRED_SECTIONS = ("objects", "init", "goal")
+# The format nests three deep (the problem, a section, a list of object names); anything
+# deeper is a mistake, and the walker below is recursive, so it stops here with the location
+# rather than at Python's recursion limit (json.loads itself stops near 1000 levels).
+MAX_JSON_DEPTH = 32
 
 _NAME = re.compile(r"[a-z][a-z0-9_\-]*\Z")
 _ATOM = re.compile(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)\Z")
@@ -119,18 +127,28 @@ def load_json_problem(path: str | Path, domain: ast.Domain) -> ProbabilisticProb
 
 
 def parse_json_problem(text: str, file: str, domain: ast.Domain) -> ProbabilisticProblem:
+    text = text.removeprefix("\ufeff")  # a byte-order mark: editors count no column for it
     try:
         json.loads(text)
     except json.JSONDecodeError as error:
         location = SourceLocation(file, error.lineno, error.colno)
+        hint = ""
+        if text.lstrip()[:1] in ("(", ";"):
+            hint = " (this looks like a PDDL problem; a JSON problem is an object {...}, docs/belief.md)"
         raise InputError(
-            f"invalid JSON: {error.msg}", location, source_context(text, error.lineno, error.colno)
+            f"invalid JSON: {error.msg}{hint}", location, source_context(text, error.lineno, error.colno)
         ) from None
+    except RecursionError:  # nested too deep for json: the walker says where
+        pass
     return _Checker(text, file, domain).problem(_Walker(text, file).document())
 
 
 def ground_json_problem(
-    domain: ast.Domain, problem: ProbabilisticProblem, *, prune_irrelevant: bool = True
+    domain: ast.Domain,
+    problem: ProbabilisticProblem,
+    *,
+    prune_irrelevant: bool = True,
+    statistics: GroundingStatistics | None = None,
 ) -> BeliefProblem:
     """Ground with relaxed reachability from the possibly true atoms.
 
@@ -142,6 +160,7 @@ def ground_json_problem(
     actions that bring the belief closest; soft problems keep every reachable action.
     Without ``prune_irrelevant`` every action that can ever be applicable stays in the
     task, which is what attempting a given plan needs (an absent action has applicability 0).
+    ``statistics`` receives the grounder's counters, as :func:`probplan.ground.ground`'s do.
     """
     from probplan.ground import ground
 
@@ -152,6 +171,7 @@ def ground_json_problem(
         classical if crisp else dataclasses.replace(classical, goal=ast.TRUE),
         uncertain=problem.uncertain(),
         prune_irrelevant=prune_irrelevant and crisp,
+        statistics=statistics,
         # a soft initial state is a belief: the invariants of the real state are the laws
         # the actions keep, whether or not every possibly true atom satisfies them
         assume_invariants=not crisp,
@@ -219,7 +239,7 @@ class _Walker:
         self.next = 0
 
     def document(self) -> _Value:
-        return self._value()
+        return self._value(1)
 
     def _where(self, offset: int) -> SourceLocation:
         line = bisect.bisect_right(self.line_starts, offset)
@@ -230,14 +250,21 @@ class _Walker:
         self.next += 1
         return token, self._where(offset)
 
-    def _value(self) -> _Value:
+    def _value(self, depth: int) -> _Value:
         token, where = self._take()
+        if token in ("{", "[") and depth > MAX_JSON_DEPTH:
+            raise InputError(
+                f"JSON nested more than {MAX_JSON_DEPTH} levels deep; a problem is an object "
+                "of sections, each an object or a list of names (docs/belief.md)",
+                where,
+                source_context(self.text, where.line, where.column),
+            )
         if token == "{":
             members: list[tuple[str, SourceLocation, _Value]] = []
             while self.tokens[self.next][0] != "}":
                 key, key_where = self._take()
                 self._take()  # ":"
-                members.append((json.loads(key), key_where, self._value()))
+                members.append((json.loads(key), key_where, self._value(depth + 1)))
                 if self.tokens[self.next][0] == ",":
                     self._take()
             self._take()
@@ -245,7 +272,7 @@ class _Walker:
         if token == "[":
             items: list[_Value] = []
             while self.tokens[self.next][0] != "]":
-                items.append(self._value())
+                items.append(self._value(depth + 1))
                 if self.tokens[self.next][0] == ",":
                     self._take()
             self._take()
@@ -294,7 +321,11 @@ class _Checker:
         sections: dict[str, _Value] = {}
         for key, where, value in self._members(root, "the problem"):
             if key not in SECTIONS:
-                raise self.error(f"unknown section {key!r} (expected one of: {', '.join(SECTIONS)})", where)
+                expected = ", ".join(SECTIONS)
+                raise self.error(
+                    f"unknown section {key!r}{did_you_mean(key, SECTIONS)}; expected one of: {expected}",
+                    where,
+                )
             sections[key] = value
         for key in REQUIRED_SECTIONS:
             if key not in sections:
@@ -360,7 +391,8 @@ class _Checker:
                 if type_name != ast.OBJECT_TYPE and type_name not in self.types:
                     known = ", ".join(sorted(self.types)) or "none but object"
                     raise self.error(
-                        f"objects: {key!r}: unknown type {type_value.data!r} (the domain's types: {known})",
+                        f"objects: {key!r}: unknown type {type_value.data!r}"
+                        f"{did_you_mean(type_name, self.types)} (the domain's types: {known})",
                         type_value.location,
                     )
         else:
@@ -429,8 +461,9 @@ class _Checker:
             params = self.predicates[predicate].params
         else:
             known = ", ".join(sorted(self.predicates)) or "none"
+            close = did_you_mean(predicate, [*self.predicates, *self.derived])
             raise self.error(
-                f"{what}: unknown predicate {predicate!r} (the domain's predicates: {known})",
+                f"{what}: unknown predicate {predicate!r}{close} (the domain's predicates: {known})",
                 where,
             )
         if len(args) != len(params):
@@ -441,7 +474,8 @@ class _Checker:
         for arg, param in zip(args, params, strict=True):
             if arg not in self.objects:
                 known = ", ".join(sorted(self.objects)) or "none"
-                raise self.error(f"{what}: unknown object {arg!r} (objects: {known})", where)
+                close = did_you_mean(arg, self.objects)
+                raise self.error(f"{what}: unknown object {arg!r}{close} (objects: {known})", where)
             if not fits(self.domain, self.objects[arg], param.types):
                 raise self.error(
                     f"{what}: object {arg!r} of type {' or '.join(self.objects[arg])} does not "

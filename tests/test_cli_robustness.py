@@ -1,10 +1,11 @@
 """Inputs that used to crash (exit 35) or mislead, each with its documented exit code now.
 
 The plan file checked before the search; a JSON object for every exit with ``--json``;
-nesting deeper than the stages can recurse refused where it is written; byte-order marks
-read; simulate and --discretize refusing a PDDL problem by name; validate's plan-file
-locations, suggestions and every unmet goal; ``probplan demo --help`` without pybullet's
-banner.
+nesting deeper than the stages can recurse refused where it is written, in PDDL and JSON;
+byte-order marks read; the statistics of a grounded JSON problem; simulate and --discretize
+refusing a PDDL problem by name, and a PDDL problem in a .json file named as such;
+validate's plan-file locations, suggestions and every unmet goal; ``probplan demo --help``
+without pybullet's banner.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import pytest
 
 from probplan import api
 from probplan.cli import main
+from probplan.jsonproblem import MAX_JSON_DEPTH
 from probplan.pddl.parser import MAX_NESTING, parse_domain, parse_problem
 
 BLOCKS = Path(__file__).resolve().parent.parent / "domains" / "blocksworld"
@@ -187,6 +189,22 @@ def test_nesting_beyond_the_limit_is_unsupported_where_it_happens(capsys, tmp_pa
     assert run(capsys, "ground", DOMAIN, str(problem))[0] == 0
 
 
+def test_deeply_nested_json_is_an_input_error_at_the_bracket(capsys, tmp_path):
+    problem = json.loads(Path(STACK3_JSON).read_text())
+    # 5000 levels: json.loads raises RecursionError (exit 35 before)
+    text = json.dumps(problem)[:-1] + ', "extra": ' + "[" * 5000 + "]" * 5000 + "}"
+    path = tmp_path / "deep.json"
+    path.write_text(text)
+    for command in ("ground", "solve"):
+        code, out, err = run(capsys, command, DOMAIN, str(path))
+        assert code == 31 and "JSON nested more than" in err
+        column = text.index("[") + 1 + MAX_JSON_DEPTH - 1  # the array is level 2 (the problem 1)
+        assert f"{path}:1:{column}:" in err  # at the first bracket past the limit
+    path.write_text(json.dumps(problem | {"init": {"(clear a)": [[[[1]]]]}}))
+    code, _, err = run(capsys, "ground", DOMAIN, str(path))
+    assert code == 31 and "expected a probability" in err  # shallow: the checker's message
+
+
 # --- byte-order marks ------------------------------------------------------------------------
 
 
@@ -218,6 +236,16 @@ def test_columns_after_a_byte_order_mark_are_the_editors(capsys, tmp_path):
 # --- JSON problems through ground; simulate and --discretize on PDDL problems -----------------
 
 
+def test_ground_reports_the_statistics_of_a_json_problem(capsys):
+    code, out, _ = run(capsys, "ground", DOMAIN, STACK3_JSON, "--json")
+    from_json = json.loads(out)
+    code_pddl, out, _ = run(capsys, "ground", DOMAIN, STACK3, "--json")
+    from_pddl = json.loads(out)  # stack-3.json is stack-3.pddl with probabilities 0 and 1
+    assert code == code_pddl == 0
+    for key in ("reachable_facts", "actions_before_relevance", "actions", "atoms"):
+        assert from_json[key] == from_pddl[key] > 0, key
+
+
 def test_simulate_names_a_pddl_problem_as_the_wrong_kind(capsys, tmp_path):
     plan = tmp_path / "plan.txt"
     plan.write_text(PLAN)
@@ -233,6 +261,13 @@ def test_belief_options_on_a_pddl_problem_are_input_errors(capsys):
     code, _, err = run(capsys, "solve", DOMAIN, STACK3, "--goal-tolerance", "0.2", "--require-goal")
     assert code == 31 and "--goal-tolerance and --require-goal apply to" in err
     assert run(capsys, "solve", DOMAIN, STACK3, "--quiet")[0] == 0  # the defaults are no option
+
+
+def test_a_pddl_problem_given_as_json_is_named_as_such(capsys, tmp_path):
+    path = tmp_path / "p.json"
+    path.write_text(Path(STACK3).read_text())
+    code, _, err = run(capsys, "ground", DOMAIN, str(path))
+    assert code == 31 and "this looks like a PDDL problem" in err
 
 
 # --- validate ----------------------------------------------------------------------------------

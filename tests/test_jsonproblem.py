@@ -220,6 +220,23 @@ BAD = {
         48,
     ),
     "unknown object": (_replace('"(on b c)"', '"(on b d)"'), BLOCKS, "unknown object 'd'", 6, 12),
+    # a misspelt name: the closest one is suggested
+    "misspelt section": (_replace('"goal"', '"gaol"'), BLOCKS, "'gaol' (did you mean 'goal'?)", 6, 3),
+    "misspelt type": (
+        _replace('"c": "block"', '"c": "blok"'),
+        BLOCKS,
+        "'blok' (did you mean 'block'?)",
+        4,
+        48,
+    ),
+    "misspelt predicate": (
+        _replace('"(clear a)"', '"(claer a)"'),
+        BLOCKS,
+        "'claer' (did you mean 'clear'?)",
+        5,
+        12,
+    ),
+    "misspelt object": (_replace('"(on b c)"', '"(on bb c)"'), BLOCKS, "'bb' (did you mean 'b'?)", 6, 12),
     "probability a string": (_replace("0.6", '"0.6"'), BLOCKS, "found a string", 5, 25),
     "probability true": (_replace("0.6", "true"), BLOCKS, "found true", 5, 25),
     "probability a list": (_replace("0.6", "[0.6]"), BLOCKS, "found a list", 5, 25),

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pddl_strategies import tasks
 
-from probplan.errors import SourceLocation
+from probplan.errors import SourceLocation, UnsupportedFeature
 from probplan.pddl import syntax as ast
 from probplan.pddl.formatter import format_domain, format_problem
 from probplan.pddl.parser import _get_parser, load_domain, parse_domain, parse_problem
@@ -142,6 +142,25 @@ def test_a_problem_with_numeric_init_metric_and_digit_names() -> None:
     ]
     assert problem.metric == ast.Metric()
     assert problem.domain_location == _where(PROBLEM, "Everything", "p.pddl")
+
+
+def test_costs_are_read_exactly_up_to_what_int64_holds() -> None:
+    def cost(text: str) -> int:
+        domain = parse_domain(
+            "(define (domain d) (:requirements :action-costs) (:predicates (p)) (:functions (total-cost))"
+            f" (:action a :parameters () :precondition (p) :effect (increase (total-cost) {text})))"
+        )
+        return domain.actions[0].effect.amount
+
+    # through a float, 10^18 + 1 was 10^18 and 10^30 was 1000000000000000019884624838656
+    assert cost("1000000000000000001") == 10**18 + 1
+    assert cost("9223372036854775807") == 2**63 - 1
+    assert (cost("-0"), cost("3.000"), cost("007")) == (0, 3, 7)
+    for text in ("9223372036854775808", "1" + "0" * 30, "9" * 5000):  # 400 digits: exit 35 before
+        with pytest.raises(UnsupportedFeature, match="above 2\\^63 - 1"):
+            cost(text)
+    with pytest.raises(UnsupportedFeature, match="non-integer"):
+        cost("2.5")
 
 
 def test_keywords_and_names_are_case_insensitive() -> None:

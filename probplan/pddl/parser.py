@@ -141,7 +141,9 @@ def read_source(path: str | os.PathLike[str], kind: str = "input") -> str:
         try:
             return data.decode("utf-16")
         except UnicodeDecodeError:
-            raise InputError(f"cannot read {kind} file '{path}': invalid UTF-16 after its byte-order mark") from None
+            raise InputError(
+                f"cannot read {kind} file '{path}': invalid UTF-16 after its byte-order mark"
+            ) from None
     if data.startswith(codecs.BOM_UTF8):
         data = data[len(codecs.BOM_UTF8) :]
     try:
@@ -761,16 +763,30 @@ def _numeric_fact(part: re.Match[str], locate: _Locator) -> NumericFact:
     return NumericFact(function, value, locate(text.index("=", part.start())))
 
 
+_MAX_COST = 2**63 - 1  # the compiled task and the belief model keep costs in int64 arrays
+
+
 def _cost(text: str, location: SourceLocation | None) -> int:
-    """A cost as an int; probplan's searches need non-negative integer costs."""
-    value = float(text)
-    if value < 0 or value != int(value):
-        kind = "negative" if value < 0 else "non-integer"
+    """A cost as an int; probplan's searches need non-negative integer costs.
+
+    Read from the digits, not through a float: 10^30 is not 1000000000000000019884624838656,
+    and a float of 400 digits is infinity, which has no int.
+    """
+    whole, _, fraction = text.lstrip("-").partition(".")
+    negative = text.startswith("-") and bool(whole.strip("0") or fraction.strip("0"))
+    if negative or fraction.strip("0"):
+        kind = "negative" if negative else "non-integer"
         raise UnsupportedFeature(
             f"{kind} action costs ({text}) are not supported; costs must be non-negative integers",
             location,
         )
-    return int(value)
+    digits = whole.lstrip("0") or "0"
+    if len(digits) > len(str(_MAX_COST)) or int(digits) > _MAX_COST:
+        raise UnsupportedFeature(
+            f"action costs above 2^63 - 1 ({text[:30]}{'...' if len(text) > 30 else ''}) are not supported",
+            location,
+        )
+    return int(digits)
 
 
 def _split_names(file: str, token: Token) -> list[_Name]:

@@ -138,7 +138,7 @@ def parse_json_problem(text: str, file: str, domain: ast.Domain) -> Probabilisti
         raise InputError(
             f"invalid JSON: {error.msg}{hint}", location, source_context(text, error.lineno, error.colno)
         ) from None
-    except RecursionError:  # nested too deep for json: the walker says where
+    except (RecursionError, ValueError):  # too deep, or an integer too long: the walker says where
         pass
     return _Checker(text, file, domain).problem(_Walker(text, file).document())
 
@@ -281,7 +281,15 @@ class _Walker:
             return _Value(json.loads(token), "string", where)
         if token in ("true", "false", "null"):
             return _Value(json.loads(token), "literal", where)
-        return _Value(json.loads(token), "number", where)
+        try:
+            return _Value(json.loads(token), "number", where)
+        except ValueError:  # CPython converts integers of at most 4300 digits
+            raise InputError(
+                f"a number of {len(token)} characters is too long to read; a probability is a "
+                "number in [0, 1]",
+                where,
+                source_context(self.text, where.line, where.column),
+            ) from None
 
 
 # --- checking against the domain -----------------------------------------------------

@@ -242,6 +242,8 @@ BAD = {
     "probability a list": (_replace("0.6", "[0.6]"), BLOCKS, "found a list", 5, 25),
     "probability NaN": (_replace("0.6", "NaN"), BLOCKS, "NaN is not a probability", 5, 25),
     "probability infinite": (_replace("0.6", "Infinity"), BLOCKS, "outside [0, 1]", 5, 25),
+    # json.loads raised ValueError (exit 35): CPython reads integers of at most 4300 digits
+    "probability of 5001 digits": (_replace("0.6", "1" + "0" * 5000), BLOCKS, "too long to read", 5, 25),
     "probability above one": (
         _replace("0.95", "1.5"),
         BLOCKS,

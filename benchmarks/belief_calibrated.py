@@ -10,7 +10,8 @@ exactly the true target.  Issue 12's figure: 100 % of ≥ 100 8-block problems, 
 1 s, and of ≥ 10 64-block problems, each under 30 s.
 
     python benchmarks/belief_calibrated.py --blocks 8 --count 100
-    python benchmarks/belief_calibrated.py --blocks 64 --count 10 --method mpv
+    python benchmarks/belief_calibrated.py --blocks 64 --count 10 --timeout 60
+    python benchmarks/belief_calibrated.py --blocks 64 --count 10 --max-height 4
 """
 
 from __future__ import annotations
@@ -32,11 +33,12 @@ ROOT = Path(__file__).resolve().parents[1]
 DOMAIN = ROOT / "domains" / "blocksworld" / "domain.pddl"
 
 
-def towers(rng: np.random.Generator, blocks: list[str]) -> list[list[str]]:
+def towers(rng: np.random.Generator, blocks: list[str], max_height: int | None = None) -> list[list[str]]:
+    """Random towers: each takes a height uniform in 1 .. the blocks left (or max_height)."""
     order = list(rng.permutation(blocks))
     result = []
     while order:
-        height = int(rng.integers(1, len(order) + 1))
+        height = int(rng.integers(1, min(len(order), max_height or len(order)) + 1))
         result.append(order[:height])
         order = order[height:]
     return result
@@ -50,11 +52,14 @@ def true_atoms(stacks: list[list[str]]) -> set[str]:
     return atoms
 
 
-def problem(rng: np.random.Generator, count: int, name: str) -> tuple[dict, set[str], set[str]]:
+def problem(
+    rng: np.random.Generator, count: int, name: str, max_height: int | None = None
+) -> tuple[dict, set[str], set[str]]:
     blocks = [f"b{i}" for i in range(count)]
     every = ["(handempty)"] + [f"({p} {b})" for b in blocks for p in ("ontable", "clear", "holding")]
     every += [f"(on {x} {y})" for x in blocks for y in blocks if x != y]
-    start, target = true_atoms(towers(rng, blocks)), true_atoms(towers(rng, blocks))
+    start = true_atoms(towers(rng, blocks, max_height))
+    target = true_atoms(towers(rng, blocks, max_height))
 
     def noisy(truth: set[str]) -> dict[str, float]:
         return {
@@ -102,6 +107,8 @@ def main() -> None:
     parser.add_argument("--blocks", type=int, default=8)
     parser.add_argument("--count", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--max-height", type=int, help="towers at most this high (default: any height)")
+    parser.add_argument("--timeout", type=float, default=600, help="seconds per probplan process")
     parser.add_argument("--method", default=None, help="--method for probplan solve (default: its default)")
     parser.add_argument("--probplan", default=str(Path(sys.executable).with_name("probplan")))
     args = parser.parse_args()
@@ -109,7 +116,7 @@ def main() -> None:
     walls, cpus, reached, lengths = [], [], 0, []
     with tempfile.TemporaryDirectory() as scratch:
         for k in range(args.count):
-            data, start, target = problem(rng, args.blocks, f"calibrated-{k}")
+            data, start, target = problem(rng, args.blocks, f"calibrated-{k}", args.max_height)
             path = Path(scratch) / f"p{k}.json"
             path.write_text(json.dumps(data))
             command = [args.probplan, "solve", str(DOMAIN), str(path), "--json"]
@@ -117,6 +124,7 @@ def main() -> None:
                 command += ["--method", args.method]
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             clock = time.perf_counter()
+            command += ["--time-limit", str(args.timeout)]
             done = subprocess.run(command, capture_output=True, text=True, env=os.environ.copy())
             wall = time.perf_counter() - clock
             after = resource.getrusage(resource.RUSAGE_CHILDREN)

@@ -21,6 +21,9 @@ from probplan.errors import (
     EXIT_INPUT_ERROR,
     EXIT_INTERNAL_ERROR,
     EXIT_OUT_OF_MEMORY,
+    EXIT_OUT_OF_TIME,
+    EXIT_UNSOLVABLE,
+    EXIT_UNSOLVED_INCOMPLETE,
     EXIT_UNSUPPORTED,
     InputError,
     ProbplanError,
@@ -52,10 +55,13 @@ EXTRAS = {
 
 
 EXIT_INTERRUPTED = 130  # what a shell reports for a process ended by Ctrl-C
-_STATUS = {  # of a failure that ends here; the outcome statuses' names where they have one
+_STATUS = {  # of a failure that ends here, by exit code; the outcome statuses' names
+    EXIT_UNSOLVABLE: "unsolvable",
+    EXIT_UNSOLVED_INCOMPLETE: "unsolved",  # a demonstration that missed its goal
+    EXIT_OUT_OF_MEMORY: "out-of-memory",
+    EXIT_OUT_OF_TIME: "timeout",
     EXIT_INPUT_ERROR: "input-error",
     EXIT_UNSUPPORTED: "unsupported",
-    EXIT_OUT_OF_MEMORY: "out-of-memory",
     EXIT_INTERNAL_ERROR: "internal-error",
     EXIT_INTERRUPTED: "interrupted",
 }
@@ -172,7 +178,7 @@ def _failed(code: int, message: str, error: ProbplanError | None, as_json: bool,
 
         from probplan.commands.report import location_json
 
-        out = {"status": _STATUS[code], **getattr(module, "JSON_ERROR_FIELDS", {})}
+        out = {"status": _STATUS.get(code, "error"), **getattr(module, "JSON_ERROR_FIELDS", {})}
         out["error"] = message
         out["location"] = location_json(error.location if error is not None else None)
         print(json.dumps(out), flush=True)

@@ -265,3 +265,29 @@ def test_count_preservation_of_invariants(tmp_path):
     laws = {tuple(sorted(task.atoms[a] for a in g.atoms)): g.count_preserving for g in task.invariants}
     assert laws[("(handempty)", "(holding a)", "(holding b)")] is True
     assert laws[("(holding a)", "(ontable a)")] is False
+
+
+def _blocks_belief(init: dict[str, float], goal: dict[str, float]):
+    objects = {"a": "block", "b": "block", "c": "block"}
+    return api.belief_problem(ROOT / "domains/blocksworld/domain.pddl", objects, init, goal)
+
+
+def test_exactly_one_laws_that_cannot_hold_together_fall_back_to_at_most_one():
+    """A partial belief (found by random edits) whose reachable atoms cannot fill every
+    exactly-one group at once: every group is then read as at most one."""
+    problem = _blocks_belief(
+        {"(clear b)": 0.1, "(on b c)": 0.6, "(on b a)": 0.1, "(on a b)": 0.9},
+        {"(on b a)": 0.3, "(ontable b)": 0.7, "(on a b)": 0.7, "(ontable c)": 1.0, "(on b c)": 0.7},
+    )
+    decoder = Decoder(problem.task, problem.initial, problem.goal)
+    assert exactly_one(problem.task, problem.initial).any()
+    reading = decoder.best()
+    assert not decoder.exactly_one.any() and not broken_groups(problem.task, reading.state)
+    assert api.plan_belief(problem, samples=4).status in ("solved", "unsolved")
+
+
+def test_a_belief_with_nothing_uncertain_in_the_task_decodes_to_the_empty_reading():
+    problem = _blocks_belief({"(on b c)": 1.0, "(holding a)": 0.0}, {"(handempty)": 1.0, "(holding b)": 0.7})
+    assert problem.task.num_basic == 0
+    reading = api.decode_belief(problem)
+    assert len(reading.state) == 0 and list(reading.goal) == [True, True]  # their wanted values

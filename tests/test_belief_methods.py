@@ -123,7 +123,8 @@ def test_plain_output_names_the_violated_goal_atoms(capsys):
 
 
 def test_cp_says_why_it_has_no_plan(tmp_path, capsys):
-    """The README's example belief: no action reaches --min-applicability 0.5 at the start."""
+    """The README's example belief: no action reaches --min-applicability 0.5 at the start
+    (the most applicable, (pick-up c)... has 0.3·1·1 or less)."""
     problem = tmp_path / "readme.json"
     problem.write_text(
         json.dumps(
@@ -133,7 +134,7 @@ def test_cp_says_why_it_has_no_plan(tmp_path, capsys):
              "goal": {"(on b c)": 0.95, "(clear b)": 0.9, "(on a b)": 0.05}}
         )
     )  # fmt: skip
-    code, cp, _ = solve(capsys, BLOCKS, problem, "--method", "cp")
+    code, cp, _ = solve(capsys, BLOCKS, problem, "--method", "cp", "--min-applicability", "0.5")
     assert code == EXIT_UNSOLVED_INCOMPLETE
     assert "most applicable" in cp["belief"]["reason"] and "--min-applicability" in cp["belief"]["reason"]
 

@@ -28,7 +28,9 @@ which, the world can.  Such an invariant is read as *exactly one* when more than
 its groups have an atom at p ≥ 0.5 in the initial belief (the belief shows the law: "every
 block is somewhere"); a group whose atoms are all at p = 0 stays at most one.  This is what
 repairs Figure 3(a): the group of G needs one of clear G, held G, or something on G, and
-(on h g) at 0.42 is the most probable of them.
+(on h g) at 0.42 is the most probable of them.  When the exactly-one groups cannot all be
+filled at once (a law the belief seems to show that the task cannot keep), every group is
+read as at most one, which the all-false pair always satisfies.
 
 **The next readings.**  :meth:`Decoder.readings` yields the pairs in order of probability
 (k-best by no-good cuts: each new solve excludes the pairs found so far), for when the best
@@ -254,12 +256,20 @@ class Decoder:
         return solver
 
     def _solve(self, cost: np.ndarray | None = None) -> np.ndarray | None:
+        if self.num_columns == 0:  # nothing uncertain: the one reading is the empty one
+            return None if self._found else np.zeros(0, dtype=bool)
         solver = self._solver
         if cost is not None:
             solver.changeColsCost(self.num_columns, np.arange(self.num_columns, dtype=np.int32), cost)
         solver.run()
         if solver.getModelStatus() != self._optimal:
-            return None
+            if self._found or not self.exactly_one.any():
+                return None  # no reading left (k-best), or none at all
+            # exactly-one groups no valid assignment fills together (a law the belief seemed
+            # to show but that cannot hold): read every group as at most one, always possible
+            self.exactly_one = np.zeros_like(self.exactly_one)
+            del self.__dict__["_solver"]
+            return self._solve(cost)
         return np.asarray(solver.getSolution().col_value) > 0.5
 
     def _reading(self, columns: np.ndarray) -> Reading:
@@ -297,11 +307,6 @@ class Decoder:
                 )
             columns = self._solve()
             if columns is None:
-                if not self._found:  # the exactly-one reading is impossible: fall back
-                    raise UnsupportedFeature(
-                        "the belief's invariants cannot all hold at once (an exactly-one "
-                        "group that no atom can fill)"
-                    )
                 return
             self._found.append(columns)
 

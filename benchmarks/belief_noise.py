@@ -4,7 +4,8 @@ the simulator, on symbolic states with simulated perception noise.
     python benchmarks/belief_noise.py [--tasks 200] [--cells ...] [--methods ...]
                                       [--domains stacking sorting] [--jobs 1]
                                       [--out benchmarks/results/belief-noise]
-    python benchmarks/belief_noise.py --summarize A.csv [B.csv ...] --out PREFIX
+    python benchmarks/belief_noise.py ... --cp-option patience=200 --method-suffix @p200
+    python benchmarks/belief_noise.py --summarize A.csv [B.csv ...] [--methods ...] --out PREFIX
 
 The true state is a set of atoms.  Every iteration the method sees a noisy belief,
 p = sigmoid(±L + σ·z) per vocabulary atom (+ for a true atom, − for a false one, z ~ N(0, 1)
@@ -283,10 +284,13 @@ def _indices(scene: Scene, names: tuple[str, ...] | None) -> tuple[int, ...] | N
     return None if names is None else tuple(scene.action_index[n] for n in names)
 
 
-def cp_method(distance: str) -> Method:
-    settings = dataclasses.replace(SETTINGS, belief=dataclasses.replace(SETTINGS.belief, distance=distance))
+CP_OPTIONS: dict[str, object] = {}  # --cp-option: BeliefSearchOptions fields over the loop's
 
+
+def cp_method(distance: str) -> Method:
     def plan(scene, observed, goal, truth, true_goal):
+        belief = dataclasses.replace(SETTINGS.belief, **(CP_OPTIONS | {"distance": distance}))
+        settings = dataclasses.replace(SETTINGS, belief=belief)
         # continuous_plan's call, keeping why a search without a plan stopped (patience,
         # exhausted, limit), which continuous_plan folds into "unsolved"
         vocabulary = scene.vocabulary
@@ -618,11 +622,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="PREFIX: writes PREFIX.csv and PREFIX.md")
     parser.add_argument("--reference", default=None, help="the method paired differences are taken to")
     parser.add_argument("--method-suffix", default="", help="appended to the method names in the output")
-    parser.add_argument("--summarize", nargs="+", default=None, metavar="CSV", help="only summarise CSVs")
+    parser.add_argument(
+        "--summarize", nargs="+", default=None, metavar="CSV", help="only summarise CSVs (--methods: which)"
+    )
+    parser.add_argument(
+        "--cp-option",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="a BeliefSearchOptions field for cp-l1 and cp-kl, e.g. patience=200 (repeatable)",
+    )
     args = parser.parse_args(argv)
+    for option in args.cp_option:
+        name, _, value = option.partition("=")
+        default = getattr(SETTINGS.belief, name, None)
+        if default is None or name == "distance":
+            parser.error(f"--cp-option {option}: not a BeliefSearchOptions field (or distance)")
+        CP_OPTIONS[name] = type(default)(value) if not isinstance(default, bool) else value == "true"
     command = "python benchmarks/belief_noise.py " + " ".join(sys.argv[1:] if argv is None else argv)
     if args.summarize:
         episodes = read_csv(args.summarize)
+        if args.methods:  # these only, in this order
+            episodes = sorted(
+                (e for e in episodes if e.method in args.methods), key=lambda e: args.methods.index(e.method)
+            )
     else:
         every = available_methods()
         if not api_methods():

@@ -1,11 +1,20 @@
-"""The Python API: parse, ground, validate — the pipeline's stages as plain functions.
+"""The Python API: every stage the command line runs, as plain functions (docs/api.md).
 
     >>> from probplan import api
+    >>> plan = api.solve("domains/blocksworld/domain.pddl", "domains/blocksworld/stack-3.pddl")
+    >>> plan.status.value, [str(step) for step in plan][:2], plan.cost
+    ('solved', ['(unstack c a)', '(put-down c)'], 6)
+
+The stages one by one: :func:`load` parses and checks, :func:`ground` compiles into a
+:class:`~probplan.task.Task`, :func:`solve` searches (on files or on what :func:`load`
+gave) and returns a :class:`~probplan.solution.Plan`, :func:`validate` checks a plan on
+the lifted semantics.
+
     >>> domain, problem = api.load("domains/blocksworld/domain.pddl",
     ...                            "domains/blocksworld/stack-3.pddl")
     >>> task = api.ground(domain, problem)
-    >>> len(task.actions), task.atoms[0]
-    (18, '(clear a)')
+    >>> len(task.actions), sorted(task.atoms)[:2]
+    (18, ['(clear a)', '(clear b)'])
 
 Belief planning needs no files: :func:`belief_problem` builds a problem from a domain and
 dicts of atom probabilities, :func:`plan_belief` plans on it with any method,
@@ -23,11 +32,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from probplan.commands.report import StageTimes
+from probplan.errors import InputError
 from probplan.ground import GroundingStatistics, ground  # ground is re-exported
+from probplan.outcome import Limits
 from probplan.pddl import syntax as ast
 from probplan.pddl.parser import load_domain, load_problem
+from probplan.solution import Plan
 from probplan.task import Task
+from probplan.timing import StageTimes
 
 if TYPE_CHECKING:  # the validator and plan files load when first used: start-up counts
     import numpy as np
@@ -42,6 +54,11 @@ __all__ = [
     "ground",
     "load_task",
     "warn_requirements",
+    "solve",
+    "Plan",
+    "Limits",
+    "GroundingStatistics",
+    "StageTimes",
     "load_plan",
     "validate",
     "Task",
@@ -70,9 +87,11 @@ def load_task(
 ) -> Task:
     """Parse and ground in one call, timing the ``parse`` and ``ground`` stages.
 
-    A ``.json`` problem is a probabilistic one (docs/belief.md): it is grounded from its
-    possibly-true atoms, with the uncertain ones kept.  ``warn`` receives the domain's
-    warnings (requirements used but not declared, unknown flags, implicit types).
+    The one driver of parse → ground for every front end.  A ``.json`` problem is a
+    probabilistic one (docs/belief.md): it is grounded from its possibly-true atoms, with
+    the uncertain ones kept.  ``statistics`` receives the grounder's counters (reachable
+    facts, actions before relevance, ...).  ``warn`` receives the domain's warnings
+    (requirements used but not declared, unknown flags, implicit types).
     """
     times = times or StageTimes()
     if str(problem_path).lower().endswith(".json"):
@@ -83,7 +102,10 @@ def load_task(
             probabilistic = load_json_problem(problem_path, domain)
         warn_requirements(warn, domain)
         with times.stage("ground"):
-            return ground_json_problem(domain, probabilistic, prune_irrelevant=prune_irrelevant).task
+            belief = ground_json_problem(
+                domain, probabilistic, prune_irrelevant=prune_irrelevant, statistics=statistics
+            )
+        return belief.task
     with times.stage("parse"):
         domain, problem = load(domain_path, problem_path)
     warn_requirements(warn, domain, problem)
@@ -101,20 +123,73 @@ def warn_requirements(
         warn(str(warning))
 
 
+def solve(
+    domain: ast.Domain | str | Path,
+    problem: ast.Problem | str | Path,
+    search: str | None = None,
+    heuristic: str | None = None,
+    limits: Limits | float | None = None,
+    **options: Any,
+) -> Plan:
+    """Plan for a PDDL problem: files (parsed, checked and grounded here) or what
+    :func:`load` returned.
+
+    ``search`` and ``heuristic`` are ``probplan solve``'s (docs/search.md; None takes the
+    defaults, lazy greedy search with hFF); ``limits`` a :class:`Limits`, or seconds from
+    now.  ``options`` go to :func:`probplan.search.plan` (``weight``, ``preferred``,
+    ``heuristic_costs``, ``progress``).  The plan's ``times`` has the parse (files
+    only), ground and search seconds.  A probabilistic ``.json`` problem is planned on
+    with :func:`belief_problem` and :func:`plan_belief`, not here.
+    """
+    from probplan.search import DEFAULT_SEARCH
+    from probplan.search import plan as search_plan
+
+    if isinstance(problem, str | Path) and str(problem).lower().endswith(".json"):
+        raise InputError(
+            f"'{problem}' is a probabilistic (JSON) problem; plan on it with "
+            "api.plan_belief(api.belief_problem(...)) or 'probplan solve'"
+        )
+    times = StageTimes()
+    if isinstance(domain, ast.Domain) and isinstance(problem, ast.Problem):
+        with times.stage("ground"):
+            task = ground(domain, problem)
+    elif isinstance(domain, ast.Domain) or isinstance(problem, ast.Problem):
+        raise TypeError("solve takes two files, or the parsed domain and problem api.load returns")
+    else:
+        task = load_task(domain, problem, times=times)
+    if not isinstance(limits, Limits):
+        limits = Limits.from_seconds(limits)
+    with times.stage("search"):
+        result = search_plan(task, search or DEFAULT_SEARCH, heuristic, limits, **options)
+    return Plan.from_search(task, result, times.seconds)
+
+
 def load_plan(path: str | Path) -> tuple[PlanStep, ...]:
-    """Read a plan file: one ``(action arg ...)`` per line, ``;`` comments."""
-    from probplan.pddl.parser import read_source
-    from probplan.pddl.plan import parse_plan
-
-    return parse_plan(read_source(path), str(path))
+    """Read a plan file: one ``(action arg ...)`` per line, ``;`` comments; each step
+    located at its line (:meth:`Plan.read` gives the cost line too)."""
+    return Plan.read(path).steps or ()
 
 
-def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable) -> Validation:
-    """Check a plan (steps with ``name`` and ``args``, or plan lines as strings)."""
+def validate(
+    domain: ast.Domain, problem: ast.Problem, plan: Plan | str | Iterable[PlanStep | str]
+) -> Validation:
+    """Check a plan on the lifted semantics (:mod:`probplan.validate`, no grounding).
+
+    ``plan`` is a :class:`Plan`, a plan text (a step a line, as in a plan file), or steps:
+    :class:`~probplan.pddl.plan.PlanStep` objects or one plan line each.  A failing step
+    is located at its line (``<plan>:LINE:COLUMN``; the line of a list is the step's
+    number); an unmet goal lists every goal condition that does not hold
+    (``unmet_goals``), not only the first.
+    """
     from probplan.pddl.plan import parse_plan
     from probplan.validate import validate as _validate
 
-    steps = [parse_plan(step, "<plan>")[0] if isinstance(step, str) else step for step in plan]
+    if isinstance(plan, str):
+        steps: list[PlanStep] = list(parse_plan(plan, "<plan>"))
+    else:
+        steps = []
+        for number, step in enumerate(plan, start=1):
+            steps.extend(parse_plan(step, "<plan>", number) if isinstance(step, str) else (step,))
     return _validate(domain, problem, steps)
 
 
@@ -183,8 +258,7 @@ def plan_belief(
     from probplan.belief.methods import MethodOptions, plan_on_belief
     from probplan.belief.model import compile_model
     from probplan.belief.options import DEFAULT_METHOD
-    from probplan.outcome import Limits
-    from probplan.pddl.plan import parse_plan
+    from probplan.pddl.plan import PlanStep
 
     model = compile_model(problem.task)
     answer = plan_on_belief(
@@ -198,7 +272,8 @@ def plan_belief(
     beliefs = attempt_plan(problem, answer.plan or ())
     steps = None
     if answer.plan is not None:
-        steps = tuple(parse_plan(problem.task.actions[a].name, "<plan>")[0] for a in answer.plan)
+        actions = [problem.task.actions[a] for a in answer.plan]
+        steps = tuple(PlanStep(a.schema, a.args, cost=a.cost) for a in actions)
     last = beliefs[-1]
     return BeliefPlan(
         method=answer.method,
@@ -229,7 +304,11 @@ def attempt_plan(problem: BeliefProblem, plan: Iterable[int | str]) -> tuple[np.
     model = compile_model(problem.task)
     index = {a.name: i for i, a in enumerate(problem.task.actions)}
     beliefs = [problem.initial]
-    for step in plan:
-        action = index[" ".join(str(step).lower().split())] if isinstance(step, str) else step
+    for number, step in enumerate(plan, start=1):
+        action = index.get(" ".join(str(step).lower().split())) if isinstance(step, str) else step
+        if action is None:
+            from probplan.pddl.check import did_you_mean
+
+            raise InputError(f"step {number}: no ground action {step}{did_you_mean(str(step), index)}")
         beliefs.append(model.attempt(beliefs[-1], action))
     return tuple(beliefs)

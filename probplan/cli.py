@@ -100,9 +100,9 @@ def main(argv: list[str] | None = None) -> int:
         print(_usage())
         return 0 if argv else EXIT_INPUT_ERROR
     if argv[0] == "--version":
-        from importlib.metadata import version
+        import probplan
 
-        print(version("probplan"))
+        print(probplan.__version__)
         return 0
     name = argv[0]
     if name not in COMMANDS:

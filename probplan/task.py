@@ -29,6 +29,8 @@ if TYPE_CHECKING:  # numpy is imported where the array view is built: start-up t
 
 @dataclass(frozen=True)
 class ConditionalEffect:
+    """An effect of an action that fires when its condition holds in the state before it."""
+
     condition_pos: tuple[int, ...]
     condition_neg: tuple[int, ...]
     add: tuple[int, ...]
@@ -37,6 +39,18 @@ class ConditionalEffect:
 
 @dataclass(frozen=True)
 class Action:
+    """A ground action: preconditions, effects and cost over the task's atom numbers.
+
+    ``name`` is the plan line, ``(stack a b)``: the schema's name and the objects bound to
+    its parameters, which :attr:`schema` and :attr:`args` give as fields.  They are read
+    from the name rather than stored beside it, so the two can never disagree and grounding
+    builds nothing more per action.
+
+    >>> action = Action("(stack a b)", (0,), (), (1,), (0,))
+    >>> action.schema, action.args
+    ('stack', ('a', 'b'))
+    """
+
     name: str  # the plan line, e.g. "(stack a b)"
     pre_pos: tuple[int, ...]
     pre_neg: tuple[int, ...]
@@ -45,9 +59,21 @@ class Action:
     conditional: tuple[ConditionalEffect, ...] = ()
     cost: int = 1
 
+    @property
+    def schema(self) -> str:
+        """The name of the action schema this action instantiates, ``stack``."""
+        return self.name[1:-1].split(maxsplit=1)[0]
+
+    @property
+    def args(self) -> tuple[str, ...]:
+        """The objects bound to the schema's parameters, in order: ``("a", "b")``."""
+        return tuple(self.name[1:-1].split()[1:])
+
 
 @dataclass(frozen=True)
 class Axiom:
+    """A rule deriving atom ``head`` when its body holds; ``layer`` is its stratum."""
+
     head: int
     body_pos: tuple[int, ...]
     body_neg: tuple[int, ...]
@@ -72,6 +98,14 @@ class InvariantGroup:
 
 @dataclass(frozen=True)
 class Task:
+    """A grounded planning problem, the one interface between grounding and the planners.
+
+    Atoms are numbered (``atoms[i]`` is atom i as text, basic atoms first, derived ones
+    after ``num_basic``); a state is a frozenset of the numbers of its true atoms.  The
+    methods below are the reference semantics on such sets, slow but obviously right; the
+    searches use :attr:`bits` and :attr:`arrays` instead.
+    """
+
     name: str
     domain_name: str
     atoms: tuple[str, ...]  # atom i as text, e.g. "(on a b)"
@@ -93,22 +127,27 @@ class Task:
 
     @property
     def num_atoms(self) -> int:
+        """How many atoms, basic and derived."""
         return len(self.atoms)
 
     @property
     def num_layers(self) -> int:
+        """How many strata the axioms have (0 without axioms)."""
         return self.axioms[-1].layer + 1 if self.axioms else 0
 
     @cached_property
     def atom_index(self) -> dict[str, int]:
+        """Atom text → its number, ``task.atom_index["(on a b)"]``."""
         return {text: i for i, text in enumerate(self.atoms)}
 
     @cached_property
     def bits(self) -> BitsetView:
+        """The task's atom sets as ints (built on first use, for the discrete search)."""
         return BitsetView.of(self)
 
     @cached_property
     def arrays(self) -> ArrayView:
+        """The actions as numpy CSR arrays (built on first use, for the belief planner)."""
         return ArrayView.of(self)
 
     # --- reference semantics, on sets: slow but obviously right, for tests and tools ---
@@ -143,9 +182,11 @@ class Task:
         return self.derive((basic - deleted) | added)
 
     def is_goal(self, state: frozenset[int]) -> bool:
+        """Whether ``state`` (with its derived atoms) satisfies the goal."""
         return _holds(state, self.goal_pos, self.goal_neg)
 
     def initial_state(self) -> frozenset[int]:
+        """The initial state with its derived atoms."""
         return self.derive(self.init)
 
 
@@ -178,6 +219,7 @@ class BitsetView:
 
     @classmethod
     def of(cls, task: Task) -> BitsetView:
+        """The bitset view of ``task`` (use :attr:`Task.bits`, which caches it)."""
         acts = task.actions
         return cls(
             init=_mask(task.init),
@@ -208,6 +250,7 @@ class CSR:
 
     @classmethod
     def of(cls, rows: Sequence[Sequence[int]]) -> CSR:
+        """Pack ``rows`` of indices."""
         import numpy as np
 
         lengths = np.fromiter((len(r) for r in rows), dtype=np.int64, count=len(rows))
@@ -218,9 +261,11 @@ class CSR:
 
     @property
     def num_rows(self) -> int:
+        """How many rows."""
         return len(self.indptr) - 1
 
     def row(self, r: int) -> np.ndarray:
+        """The indices of row ``r`` (a view, not a copy)."""
         return self.indices[self.indptr[r] : self.indptr[r + 1]]
 
     def row_ids(self) -> np.ndarray:
@@ -244,6 +289,7 @@ class ArrayView:
 
     @classmethod
     def of(cls, task: Task) -> ArrayView:
+        """The array view of ``task`` (use :attr:`Task.arrays`, which caches it)."""
         import numpy as np
 
         acts = task.actions

@@ -15,30 +15,15 @@ from __future__ import annotations
 import json
 import os
 import sys
-import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from probplan.errors import EXIT_INPUT_ERROR, InputError, ProbplanError, SourceLocation
 from probplan.outcome import SearchResult, Status
+from probplan.pddl.plan import format_plan
 from probplan.task import Task
-
-
-class StageTimes:
-    """Wall-clock seconds per pipeline stage, in the order the stages ran."""
-
-    def __init__(self) -> None:
-        self.seconds: dict[str, float] = {}
-
-    @contextmanager
-    def stage(self, name: str) -> Iterator[None]:
-        start = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - start
+from probplan.timing import StageTimes  # the commands time their stages with it
 
 
 def to_stderr(prefix: str = "") -> Callable[[str], None]:
@@ -93,13 +78,6 @@ def _write_plan_file(path: str, text: str) -> InputError | None:
     return None
 
 
-def plan_text(task: Task, plan: tuple[int, ...], cost: int) -> str:
-    kind = "general cost" if task.has_costs else "unit cost"
-    lines = [task.actions[i].name for i in plan]
-    lines.append(f"; cost = {cost} ({kind})")
-    return "\n".join(lines) + "\n"
-
-
 def emit(
     task: Task | None,
     result: SearchResult,
@@ -112,7 +90,10 @@ def emit(
 ) -> int:
     """Print the outcome per the contract and return the exit code."""
     solved = result.status.has_plan and result.plan is not None and task is not None
-    text = plan_text(task, result.plan, result.cost or 0) if solved else None  # type: ignore[arg-type]
+    text = None
+    if solved:
+        names = [task.actions[i].name for i in result.plan]  # type: ignore[union-attr]
+        text = format_plan(names, result.cost or 0, general_cost=task.has_costs)  # type: ignore[union-attr]
     failure = _write_plan_file(plan_file, text) if text is not None and plan_file else None
     if as_json:
         out: dict[str, Any] = {

@@ -10,6 +10,8 @@ See docs/sgn.md.  The modules, in the order data flows through them:
 - ``training``: cross-entropy, Adam, early stopping on held-out demonstrations;
 - ``goal``: goal recognition from a demonstration's final state or all of it;
 - ``grounder``: the API (:class:`SymbolGrounder`: fit, predict, belief, problem, save, load);
+- ``policy``: the experiments' policy baseline, a demonstration-conditioned network built
+  from the SGN's object modules (docs/experiments.md);
 - ``validity``: the invalid-state check of the benchmarks (mutex invariants);
 - ``data``, ``progress``, ``command``: datasets, the progress bar, ``probplan sgn``.
 """

@@ -117,9 +117,9 @@ def run_cell(config: ExperimentConfig, size: int, seed: int, max_size: int) -> C
 
 def _train(config: ExperimentConfig, store: Store, training: Any, size: int, seed: int, todo, actions) -> Any:
     from grounding.grounder import SymbolGrounder
+    from grounding.policy import DemonstrationPolicy, PolicyConfig
     from grounding.training import TrainingConfig
     from probplan.experiment.methods import Learned
-    from probplan.experiment.policy import DemonstrationPolicy, PolicyConfig
 
     grounder = policy = None
     if any(m != "policy" for m in todo):

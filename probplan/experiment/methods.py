@@ -11,7 +11,7 @@ made per episode from the test task's demonstration:
   (rectify.py);
 - ``mpv``, ``robust``: the belief methods that decode the most probable valid state and
   goal of the SGN's readings, then plan classically (docs/belief.md);
-- ``policy``: the demonstration-conditioned policy network (policy.py), one action per
+- ``policy``: the demonstration-conditioned policy network (grounding/policy.py), one action per
   decision;
 - ``oracle``: the classical planner on the ground-truth atoms of the scene and of the
   demonstration's final state, the upper bound (it needs no training).
@@ -39,7 +39,7 @@ from probplan.experiment.rectify import RECTIFIERS
 
 if TYPE_CHECKING:
     from grounding.grounder import SymbolGrounder
-    from probplan.experiment.policy import DemonstrationPolicy
+    from grounding.policy import DemonstrationPolicy
     from sim.dataset import Demonstration
 
 METHODS = ("cp", "cp-whole", "sp", "sp-heuristics", "mpv", "robust", "policy", "oracle")
@@ -102,7 +102,7 @@ class PolicyController:
     per_step: bool = True
 
     def decide(self, observation: Observation) -> PlanOutcome:
-        from probplan.experiment.policy import STOP
+        from grounding.policy import STOP
 
         action = self.policy.next_action(observation.state, self.goal_state, observation.failed)
         return PlanOutcome((), "stop") if action == STOP else PlanOutcome((action,), "policy")

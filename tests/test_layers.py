@@ -1,0 +1,68 @@
+"""The core's layers, as imports: what may import what (docs/api.md, "Layers").
+
+The core package imports neither torch, pybullet nor the satellites ``grounding`` and
+``sim`` (which import the core), and the library never imports the command line
+(``probplan.cli``, ``probplan.commands``): each test imports every module of the core in a
+fresh interpreter whose import system refuses the forbidden names, so a module-level import
+of one anywhere fails here, not on a user's machine without the extra.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).parent.parent
+
+CHECK = """
+import importlib, importlib.abc, json, pkgutil, sys
+
+blocked = set(sys.argv[1].split(","))
+skipped = tuple(sys.argv[2].split(",")) if sys.argv[2] else ()
+
+class Refuse(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if any(name == refused or name.startswith(refused + ".") for refused in blocked):
+            raise ImportError(f"{name} is blocked by the layer test", name=name)
+        return None
+
+sys.meta_path.insert(0, Refuse())
+import probplan
+
+failed, imported = {}, []
+for info in pkgutil.walk_packages(probplan.__path__, "probplan.", onerror=lambda name: None):
+    if info.name.startswith(skipped):
+        continue
+    try:
+        importlib.import_module(info.name)
+        imported.append(info.name)
+    except ImportError as error:
+        failed[info.name] = str(error)
+print(json.dumps({"failed": failed, "imported": imported}))
+"""
+
+
+def imports(blocked: list[str], skipped: list[str] = ()) -> dict:  # type: ignore[assignment]
+    """Import every ``probplan`` module but ``skipped`` with ``blocked`` refused."""
+    out = subprocess.run(
+        [sys.executable, "-c", CHECK, ",".join(blocked), ",".join(skipped)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(out.stdout)
+
+
+def test_the_core_imports_neither_torch_pybullet_nor_the_satellites():
+    result = imports(["torch", "pybullet", "grounding", "sim", "PIL", "matplotlib", "dask", "distributed"])
+    assert result["failed"] == {}
+    assert {"probplan.api", "probplan.search.best_first", "probplan.belief.decode"} <= set(result["imported"])
+    assert any(name.startswith("probplan.experiment.") for name in result["imported"])
+
+
+def test_the_library_never_imports_the_command_line():
+    result = imports(["probplan.cli", "probplan.commands"], ["probplan.cli", "probplan.commands"])
+    assert result["failed"] == {}

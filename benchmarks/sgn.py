@@ -44,7 +44,6 @@ from grounding.training import TrainingConfig  # noqa: E402
 from grounding.validity import MutexCheck  # noqa: E402
 from sim.dataset import Dataset  # noqa: E402
 
-NTP = Path("/work/shared/ntp/stack_2000.json")
 SIZES = {"stacking": [1, 2, 4, 8, 16, 32, 64], "sorting": [1, 2, 4, 8, 15]}
 KINDS = {
     "modular": NetworkConfig(kind="modular"),
@@ -58,7 +57,7 @@ def record_dataset(domain: str, indices: range, preplaced: int) -> Dataset:
     from sim import BlockStackingEnv, ObjectSortingEnv, load_ntp_tasks, record
 
     if domain == "stacking":
-        tasks = load_ntp_tasks(NTP)
+        tasks = load_ntp_tasks()
         with BlockStackingEnv() as env:
             return Dataset.of(env, [record(env, tasks[i], seed=i) for i in indices])
     with ObjectSortingEnv() as env:

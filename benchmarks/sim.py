@@ -29,9 +29,8 @@ from sim import symbolic  # noqa: E402
 from sim.demo import record  # noqa: E402
 from sim.sorting import ObjectSortingEnv  # noqa: E402
 from sim.stacking import BlockStackingEnv  # noqa: E402
-from sim.tasks import NTP_SHAPES, load_ntp_tasks, shape_distribution  # noqa: E402
+from sim.tasks import NTP_SHAPES, NTP_TASK_FILE, load_ntp_tasks, shape_distribution  # noqa: E402
 
-NTP_FILE = Path("/work/shared/ntp/stack_2000.json")
 DOMAINS = {
     "stacking": (BlockStackingEnv, [{"towers": False}, {"towers": True}]),
     "sorting": (ObjectSortingEnv, [{"preplaced": 0}, {"preplaced": 4}]),
@@ -104,7 +103,7 @@ def main() -> None:
     parser.add_argument("--noise", type=float, nargs="*", default=[0.0], help="placement noise (m)")
     parser.add_argument("--demos", type=int, default=40, help="demonstrations per domain")
     parser.add_argument("--images", action="store_true", help="render frames in the demos too")
-    parser.add_argument("--ntp", type=Path, default=NTP_FILE)
+    parser.add_argument("--ntp", type=Path, default=NTP_TASK_FILE)
     parser.add_argument("--all-ntp", action="store_true", help="demonstrate every NTP task")
     args = parser.parse_args()
 

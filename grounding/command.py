@@ -6,7 +6,7 @@
 
 ``train`` reads the datasets of ``probplan demo`` (a ``.npz`` file, or a directory of them),
 labels every step by Algorithm 1, trains and writes one model file.  ``predict`` writes a
-JSON problem (DESIGN.md): the objects, the belief of STATE as ``init`` and, with
+JSON problem (docs/belief.md): the objects, the belief of STATE as ``init`` and, with
 ``--goal-from``, the goal recognised from a demonstration.  STATE is a ``.npy`` file of one
 state vector, a ``.json`` list of numbers, or a dataset with ``--demo``/``--step`` picking
 the state.  Missing files, files of the wrong kind and data that does not fit the model are

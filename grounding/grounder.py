@@ -139,8 +139,8 @@ class SymbolGrounder:
     def problem(
         self, state: np.ndarray, goal: Mapping[str, float] | None = None, *, name: str = "sgn"
     ) -> dict[str, Any]:
-        """A JSON problem (DESIGN.md): the objects, the belief of ``state`` as ``init``, and
-        ``goal`` (e.g. from :meth:`goal_from_demo`; empty when None)."""
+        """A JSON problem (docs/belief.md, "JSON problems"): the objects, the belief of
+        ``state`` as ``init``, and ``goal`` (e.g. from :meth:`goal_from_demo`; empty when None)."""
         init = {atom: round(p, DECIMALS) for atom, p in self.belief(state).items()}
         return {
             "problem": name,

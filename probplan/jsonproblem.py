@@ -1,7 +1,7 @@
 """Probabilistic problems in JSON: load, check against the domain, ground to a belief problem.
 
-The format is a contract (docs/belief.md, DESIGN.md): ``objects`` (name → type, or a list of
-names for an untyped domain), ``init`` (ground atom → probability that it is true; unlisted
+The format is a contract (docs/belief.md, "JSON problems"): ``objects`` (name → type, or a
+list of names for an untyped domain), ``init`` (ground atom → probability that it is true; unlisted
 atoms are false), ``goal`` (ground atom → target probability; unlisted atoms are free), and
 optionally ``problem`` (a name) and ``domain`` (which must match the domain file).
 

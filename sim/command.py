@@ -32,7 +32,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     stacking.add_argument("--blocks", type=int, default=8, help="number of cubes (default 8)")
     stacking.add_argument("--towers", action="store_true", help="start from random towers")
     stacking.add_argument(
-        "--ntp", metavar="FILE", help="take the task from an NTP task file (stack_2000.json)"
+        "--ntp",
+        metavar="FILE",
+        nargs="?",
+        const="",
+        help="take the task from the NTP task set (the shipped one, or FILE)",
     )
     stacking.add_argument("--task", type=int, help="index of the task in --ntp (default: seed mod count)")
     sorting = parser.add_argument_group("sorting")
@@ -135,7 +139,7 @@ def _scene(args: argparse.Namespace, size: tuple[int, int]):
     if args.ntp is not None:
         from sim.tasks import load_ntp_tasks
 
-        tasks = load_ntp_tasks(args.ntp)
+        tasks = load_ntp_tasks(args.ntp or None)
         if not tasks:
             raise InputError(f"--ntp {args.ntp}: the file has no tasks")
         index = args.seed % len(tasks) if args.task is None else args.task
@@ -143,7 +147,7 @@ def _scene(args: argparse.Namespace, size: tuple[int, int]):
             raise InputError(f"--task must be between 0 and {len(tasks) - 1}, got {index}")
         tasks = tasks[index:] + tasks[:index]
     elif args.task is not None:
-        raise InputError("--task picks a task of an --ntp file; give the file too")
+        raise InputError("--task picks a task of the NTP task set; give --ntp too")
     from sim.stacking import BlockStackingEnv
 
     env = BlockStackingEnv(args.blocks, placement_noise=args.noise, image_size=size)

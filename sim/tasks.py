@@ -11,7 +11,9 @@ the four containers; its goal puts every item into its category's container.
 
 from __future__ import annotations
 
+import gzip
 import json
+import zlib
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -20,6 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from probplan.errors import InputError, SourceLocation
+
+# The NTP task set, shipped with the package (MIT, see its LICENSE and README.md there)
+NTP_TASK_FILE = Path(__file__).parent / "data" / "ntp" / "stack_2000.json.gz"
 
 # Tower shapes of the 2000 NTP tasks (stack_2000.json) and how many tasks have each;
 # benchmarks/sim.py recomputes this table from the file and checks it.
@@ -90,15 +95,18 @@ def check_stacking_task(task: StackingTask, blocks: Sequence[str], where: str) -
         raise InputError(f"{where}: the on_top relations of task {task.name} form a cycle")
 
 
-def load_ntp_tasks(path: str | Path) -> list[StackingTask]:
-    """The tasks of an NTP task specification file (``stack_2000.json``), in file order."""
-    path = Path(path)
+def load_ntp_tasks(path: str | Path | None = None) -> list[StackingTask]:
+    """The tasks of an NTP task specification file, in file order: by default the shipped
+    set (:data:`NTP_TASK_FILE`); a ``.gz`` file is read through gzip."""
+    path = Path(path) if path is not None else NTP_TASK_FILE
     try:
-        text = path.read_text()
+        data = path.read_bytes()
+        text = (gzip.decompress(data) if path.suffix == ".gz" else data).decode("utf-8")
     except OSError as error:
-        raise InputError(
-            f"cannot read NTP task file: {error.strerror}", SourceLocation(str(path), 1, 1)
-        ) from None
+        reason = error.strerror or str(error)  # gzip's errors have no strerror
+        raise InputError(f"cannot read NTP task file: {reason}", SourceLocation(str(path), 1, 1)) from None
+    except (EOFError, zlib.error, UnicodeDecodeError) as error:
+        raise InputError(f"cannot read NTP task file: {error}", SourceLocation(str(path), 1, 1)) from None
     try:
         spec = json.loads(text)
     except json.JSONDecodeError as error:

@@ -154,7 +154,7 @@ def test_demo_command_takes_an_ntp_task(tmp_path, capsys):
             "missing.json:1:1: error: cannot read NTP task file",
         ),
         (["stacking", "--ntp", str(SAMPLE), "--task", "99"], "--task must be between 0 and 16"),
-        (["stacking", "--task", "2"], "give the file too"),
+        (["stacking", "--task", "2"], "give --ntp too"),
         (["sorting", "--towers"], "options of stacking"),
         (["sorting", "--preplaced", "9"], "--preplaced must be between 0 and --items (8)"),
         (["stacking", "--preplaced", "2"], "option of sorting"),

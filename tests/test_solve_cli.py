@@ -1,4 +1,4 @@
-"""``probplan solve`` on PDDL problems: the CLI contract of ../shared/DESIGN.md.
+"""``probplan solve`` on PDDL problems: the CLI contract of docs/cli.md.
 
 Plan text and ``--json`` output, ``--plan-file``, exit codes 0 / 11 / 22 / 23 / 31 / 34,
 the limits holding for the whole process, and the same plan whatever the hash seed.

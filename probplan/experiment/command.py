@@ -45,7 +45,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--quick", action="store_true", help="a smoke run: small sizes, 1 seed, 10 tasks")
     parser.add_argument(
-        "--ntp", metavar="FILE", help="the NTP task file (stacking; default /work/shared/ntp)"
+        "--ntp", metavar="FILE", help="the NTP task file (stacking; default: the shipped set, sim/data/ntp)"
     )
     parser.add_argument("--summary-only", action="store_true", help="only rebuild tables and plot from DIR")
     tuning = parser.add_argument_group("training and the loop")

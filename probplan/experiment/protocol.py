@@ -33,7 +33,6 @@ from typing import Any
 import numpy as np
 
 SPLIT_SEED = 2019
-DEFAULT_NTP_FILE = Path("/work/shared/ntp/stack_2000.json")
 
 
 @dataclass(frozen=True)
@@ -90,7 +89,8 @@ class StackingProtocol(Protocol):
     TEST_POOL = 500
     ON_TOP_RADIUS = 0.05  # the NTP on_top relation: within 5 cm in x-y, and higher
 
-    def __init__(self, ntp_file: str | Path = DEFAULT_NTP_FILE) -> None:
+    def __init__(self, ntp_file: str | Path | None = None) -> None:
+        """``ntp_file`` None: the NTP task set the package ships (sim.tasks.NTP_TASK_FILE)."""
         from sim.tasks import load_ntp_tasks
 
         tasks = load_ntp_tasks(ntp_file)

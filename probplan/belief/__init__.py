@@ -7,7 +7,7 @@ A belief is a vector of independent atom probabilities over the task's fluent at
   exact one-step marginals);
 - ``goal``: the goal distribution, the distances to it and the goal test;
 - ``search``: best-first and breadth-first search in belief space;
-- ``discretize``: the paper's SP baseline (threshold, then classical search);
+- ``methods``: the planners on a belief; ``sp`` is the paper's SP baseline (threshold, then search);
 - ``command`` / ``command_simulate``: the ``probplan solve`` (``.json``) and ``probplan
   simulate`` front ends.
 """

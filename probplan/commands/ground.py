@@ -2,7 +2,9 @@
 
 Prints the counts of the compiled task (atoms, actions, axioms) and the time per stage;
 ``--json`` gives the same as one object, ``--list`` the ground atoms, actions and axioms
-themselves, which is how one inspects what the grounder made of a domain.
+themselves, which is how one inspects what the grounder made of a domain.  ``--sas FILE``
+writes the task in Fast Downward's SAS+ format (probplan.sas), for FD's search or any tool
+that reads its translator's output.
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ import json
 import sys
 
 from probplan import api
-from probplan.commands.report import StageTimes, to_stderr
+from probplan.commands.report import StageTimes, check_plan_file, to_stderr
+from probplan.errors import InputError
 from probplan.ground import GroundingStatistics
 from probplan.task import Task
 
@@ -22,6 +25,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("problem", help="the problem file (.pddl, or a probabilistic .json)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--list", action="store_true", help="also print the ground atoms, actions and axioms")
+    parser.add_argument(
+        "--sas", metavar="FILE", help="also write the task in Fast Downward's SAS+ format to FILE"
+    )
     parser.add_argument("--quiet", action="store_true", help="no warnings on stderr")
     parser.add_argument(
         "--keep-irrelevant",
@@ -31,6 +37,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.sas:  # before the grounding, which may take a while
+        check_plan_file(args.sas, "SAS+ file")
     times = StageTimes()
     statistics = GroundingStatistics()
     task = _load_task(args, times, statistics)
@@ -44,6 +52,9 @@ def run(args: argparse.Namespace) -> int:
         "reachable_facts": statistics.reachable_facts,
         "actions_before_relevance": statistics.actions_before_relevance,
     }
+    if args.sas:
+        with times.stage("sas"):
+            counts.update(_write_sas(task, args.sas))
     if args.json:
         out = dict(counts, time={k: round(v, 6) for k, v in times.seconds.items()})
         if args.list:
@@ -60,6 +71,23 @@ def run(args: argparse.Namespace) -> int:
             sys.stdout.write("\n\naxioms:\n" + "\n".join(listing["axioms"]))
         sys.stdout.write("\n")
     return 0
+
+
+def _write_sas(task: Task, path: str) -> dict[str, int]:
+    """Write the SAS+ file; the counts of the SAS+ task, for the report."""
+    from probplan import sas
+
+    try:
+        with open(path, "w") as out:
+            encoded = sas.write(task, out)
+    except OSError as error:
+        raise InputError(f"cannot write the SAS+ file '{path}': {error.strerror or error}") from None
+    return {
+        "sas_variables": len(encoded.variables),
+        "sas_mutex_groups": len(encoded.mutexes),
+        "sas_operators": len(encoded.operators),
+        "sas_axioms": len(encoded.rules),
+    }
 
 
 def _load_task(args: argparse.Namespace, times: StageTimes, statistics: GroundingStatistics) -> Task:

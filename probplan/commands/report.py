@@ -50,8 +50,9 @@ def error_json(error: ProbplanError) -> dict[str, Any]:
     return {"error": error.message, "location": location_json(error.location)}
 
 
-def check_plan_file(path: str) -> None:
-    """An input error now if the plan could not be written to ``path`` later."""
+def check_plan_file(path: str, what: str = "plan file") -> None:
+    """An input error now if the plan (or another output, ``what``) could not be written to
+    ``path`` later."""
     target = Path(path)
     directory = target.parent
     if target.is_dir():
@@ -64,7 +65,7 @@ def check_plan_file(path: str) -> None:
         reason = "permission denied"
     else:
         return
-    raise InputError(f"cannot write the plan file '{path}': {reason}")
+    raise InputError(f"cannot write the {what} '{path}': {reason}")
 
 
 def _write_plan_file(path: str, text: str) -> InputError | None:

@@ -14,6 +14,11 @@ The limits hold for the whole process, parsing and grounding included:
 - ``--memory-limit``: the address space is capped (RLIMIT_AS), so an allocation beyond it
   raises MemoryError; the search catches it, frees its tables, and the run ends with
   status ``out-of-memory``, exit 22.
+
+``--engine fd`` hands the grounded task to Fast Downward's C++ search (probplan.engines.fd,
+docs/engines.md) with the time left and the memory limit; its plan is checked with the
+lifted validator before it is printed, so a wrong SAS+ encoding is a bug (exit 35), never a
+wrong plan.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ import resource
 import signal
 
 from probplan.commands.report import StageTimes, check_plan_file, emit, to_stderr
+from probplan.engines.fd_configs import CONFIGS as FD_CONFIGS
+from probplan.engines.fd_configs import DEFAULT_CONFIG as FD_DEFAULT_CONFIG
 from probplan.errors import InputError
 from probplan.outcome import Limits, SearchResult, Status
 from probplan.search import (
@@ -37,6 +44,15 @@ from probplan.search.monitor import OutOfTime
 
 _ALARM_GRACE = 0.25  # seconds past the deadline before the timer interrupts a stage
 # the contract's keys in the --json object of a run that failed before a search (probplan.cli)
+ENGINES = ("probplan", "fd")
+_FD_OPTIONS = (("--fd-config", "fd_config"), ("--fd-search", "fd_search"), ("--fd-path", "fd_path"))
+_PROBPLAN_OPTIONS = (
+    ("--search", "search"),
+    ("--heuristic", "heuristic"),
+    ("--weight", "weight"),
+    ("--preferred", "preferred"),
+    ("--heuristic-costs", "heuristic_costs"),
+)
 JSON_ERROR_FIELDS = {"plan": None, "cost": None, "expanded": 0, "generated": 0, "time": {}}
 
 
@@ -85,6 +101,22 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="what the heuristic counts: the actions' costs, or 1 per action "
         "(default: unit for gbfs and lazy-gbfs, task for the others)",
     )
+    parser.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=ENGINES[0],
+        help="the search engine: probplan's own (default) or Fast Downward's C++ search on "
+        "probplan's grounding (needs the [fd] extra; docs/engines.md)",
+    )
+    parser.add_argument(
+        "--fd-config",
+        choices=tuple(FD_CONFIGS),
+        help=f"--engine fd: the search configuration (default {FD_DEFAULT_CONFIG})",
+    )
+    parser.add_argument(
+        "--fd-search", metavar="STRING", help="--engine fd: a raw Fast Downward search string"
+    )
+    parser.add_argument("--fd-path", metavar="PATH", help="--engine fd: Fast Downward's 'downward' binary")
     parser.add_argument("--time-limit", type=_positive(float), metavar="SECONDS")
     parser.add_argument("--memory-limit", type=_positive(int), metavar="MB")
     parser.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
@@ -107,9 +139,28 @@ def _refuse_belief_options(args: argparse.Namespace) -> None:
         )
 
 
+def _check_engine_options(args: argparse.Namespace) -> None:
+    """The options of the other engine are an input error naming them, not ignored."""
+    other = _PROBPLAN_OPTIONS if args.engine == "fd" else _FD_OPTIONS
+    given = [option for option, dest in other if getattr(args, dest) is not None]
+    if given:
+        verb = "applies" if len(given) == 1 else "apply"
+        owner = "probplan" if args.engine == "fd" else "fd"
+        raise InputError(f"{' and '.join(given)} {verb} to --engine {owner} only")
+    if args.engine == "fd" and args.fd_config and args.fd_search:
+        raise InputError("--fd-config and --fd-search name the search twice; give one")
+    if args.engine == "fd" and args.problem.lower().endswith(".json"):
+        raise InputError("--engine fd plans for PDDL problems; a .json problem goes to the belief planner")
+
+
 def run(args: argparse.Namespace) -> int:
+    _check_engine_options(args)
     if args.plan_file:  # before the search: its plan must not be lost to a bad path
         check_plan_file(args.plan_file)
+    if args.engine == "fd":  # before the parse: a missing engine is exit 34 at once
+        from probplan.engines.fd import find_downward
+
+        find_downward(args.fd_path)
     if not args.problem.lower().endswith(".json"):
         _refuse_belief_options(args)
     if args.memory_limit is not None:
@@ -125,7 +176,8 @@ def run(args: argparse.Namespace) -> int:
             from probplan.belief.command import run_solve
 
             return run_solve(args)
-        task, result = _solve_pddl(args, limits, times)
+        solve = _solve_fd if args.engine == "fd" else _solve_pddl
+        task, result = solve(args, limits, times)
     except OutOfTime:
         result = SearchResult(Status.TIMEOUT)
     finally:
@@ -157,6 +209,41 @@ def _solve_pddl(args: argparse.Namespace, limits: Limits, times: StageTimes):
             heuristic_costs=args.heuristic_costs,
             progress=progress,
         )
+    return task, result
+
+
+def _solve_fd(args: argparse.Namespace, limits: Limits, times: StageTimes):
+    from probplan import api
+    from probplan.engines import fd
+
+    quiet = args.quiet
+    with times.stage("parse"):
+        domain, problem = api.load(args.domain, args.problem)
+    api.warn_requirements(None if quiet else to_stderr(), domain, problem)
+    with times.stage("ground"):
+        task = api.ground(domain, problem)
+    config = args.fd_config or FD_DEFAULT_CONFIG
+    if not quiet:
+        what = f"--fd-search {args.fd_search}" if args.fd_search else config
+        to_stderr("; ")(
+            f"{task.num_atoms} atoms, {len(task.actions)} actions, {len(task.axioms)} axioms; "
+            f"Fast Downward {what}"
+        )
+    result = fd.plan(
+        task,
+        config,
+        search=args.fd_search,
+        limits=limits,
+        memory_limit_mb=args.memory_limit,
+        downward=args.fd_path,
+        log=None if quiet else to_stderr(),
+        times=times,
+    )
+    if result.plan is not None:
+        with times.stage("validate"):
+            check = api.validate(domain, problem, [task.actions[i].name for i in result.plan])
+        if not check.valid or check.cost != result.cost:
+            raise RuntimeError(f"Fast Downward's plan fails the lifted validator: {check.reason}")
     return task, result
 
 

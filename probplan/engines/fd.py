@@ -30,6 +30,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from probplan import sas
+from probplan.engines.fd_configs import CONFIGS, DEFAULT_CONFIG, EXTRA
 from probplan.errors import InputError, UnsupportedFeature
 from probplan.outcome import Limits, SearchResult, Status
 from probplan.task import Task
@@ -37,24 +38,6 @@ from probplan.timing import StageTimes
 
 __all__ = ["CONFIGS", "DEFAULT_CONFIG", "EXTRA", "find_downward", "plan", "search_string"]
 
-EXTRA = "fd"  # pip install 'probplan[fd]'
-_LAMA_FIRST = (
-    "let(hlm, eval_modify_costs(landmark_sum(lm_factory=lm_reasonable_orders_hps(lm_rhw()),"
-    "pref=false),cost_type=one),let(hff, eval_modify_costs(ff(),cost_type=one),"
-    "lazy_greedy([hff,hlm],preferred=[hff,hlm],cost_type=one,reopen_closed=false)))"
-)
-# name -> FD search string; lama-first is FD's driver alias of that name, word for word
-CONFIGS: dict[str, str] = {
-    "lama-first": _LAMA_FIRST,
-    "gbfs-ff": "let(hff, eval_modify_costs(ff(), cost_type=one), "
-    "eager_greedy([hff], preferred=[hff], cost_type=one))",
-    "lazy-gbfs-ff": "let(hff, eval_modify_costs(ff(), cost_type=one), "
-    "lazy_greedy([hff], preferred=[hff], cost_type=one))",
-    "astar-lmcut": "astar(lmcut())",
-    "astar-blind": "astar(blind())",
-    "astar-hmax": "astar(hmax())",
-}
-DEFAULT_CONFIG = "lama-first"
 _WHEEL_BINARY = ("downward", "builds", "release", "bin", "downward")
 _WATCHDOG_GRACE = 2.0  # wall seconds past the CPU limit before the process is killed
 _STATS = {
@@ -222,7 +205,8 @@ def _run(
             for key, pattern in _STATS.items():
                 match = pattern.search(line)
                 if match:
-                    stats[key] = float(match.group(1))
+                    text = match.group(1)
+                    stats[key] = float(text) if "." in text else int(text)
         code = process.wait()
     finally:
         if watchdog:

@@ -37,12 +37,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run as a script from anywhere
 
-from grounding.grounder import SymbolGrounder  # noqa: E402
-from grounding.networks import NetworkConfig  # noqa: E402
-from grounding.signature import Signature  # noqa: E402
-from grounding.training import TrainingConfig  # noqa: E402
-from grounding.validity import MutexCheck  # noqa: E402
-from sim.dataset import Dataset  # noqa: E402
+from probplan_grounding.grounder import SymbolGrounder  # noqa: E402
+from probplan_grounding.networks import NetworkConfig  # noqa: E402
+from probplan_grounding.signature import Signature  # noqa: E402
+from probplan_grounding.training import TrainingConfig  # noqa: E402
+from probplan_grounding.validity import MutexCheck  # noqa: E402
+from probplan_sim.dataset import Dataset  # noqa: E402
 
 SIZES = {"stacking": [1, 2, 4, 8, 16, 32, 64], "sorting": [1, 2, 4, 8, 15]}
 KINDS = {
@@ -54,7 +54,7 @@ HELD_OUT_START = 1000
 
 
 def record_dataset(domain: str, indices: range, preplaced: int) -> Dataset:
-    from sim import BlockStackingEnv, ObjectSortingEnv, load_ntp_tasks, record
+    from probplan_sim import BlockStackingEnv, ObjectSortingEnv, load_ntp_tasks, record
 
     if domain == "stacking":
         tasks = load_ntp_tasks()

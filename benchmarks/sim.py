@@ -25,11 +25,11 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np  # noqa: E402
 
 from probplan.ground import ground  # noqa: E402
-from sim import symbolic  # noqa: E402
-from sim.demo import record  # noqa: E402
-from sim.sorting import ObjectSortingEnv  # noqa: E402
-from sim.stacking import BlockStackingEnv  # noqa: E402
-from sim.tasks import NTP_SHAPES, NTP_TASK_FILE, load_ntp_tasks, shape_distribution  # noqa: E402
+from probplan_sim import symbolic  # noqa: E402
+from probplan_sim.demo import record  # noqa: E402
+from probplan_sim.sorting import ObjectSortingEnv  # noqa: E402
+from probplan_sim.stacking import BlockStackingEnv  # noqa: E402
+from probplan_sim.tasks import NTP_SHAPES, NTP_TASK_FILE, load_ntp_tasks, shape_distribution  # noqa: E402
 
 DOMAINS = {
     "stacking": (BlockStackingEnv, [{"towers": False}, {"towers": True}]),

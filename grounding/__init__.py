@@ -16,8 +16,8 @@ See docs/sgn.md.  The modules, in the order data flows through them:
 - ``data``, ``progress``, ``command``: datasets, the progress bar, ``probplan sgn``.
 """
 
-from grounding.grounder import SymbolGrounder
-from grounding.networks import NetworkConfig
-from grounding.training import TrainingConfig
+from probplan_grounding.grounder import SymbolGrounder
+from probplan_grounding.networks import NetworkConfig
+from probplan_grounding.training import TrainingConfig
 
 __all__ = ["NetworkConfig", "SymbolGrounder", "TrainingConfig"]

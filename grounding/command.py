@@ -30,9 +30,9 @@ DOMAINS = {"stacking": "blocksworld", "sorting": "sorting"}  # --domain: the PDD
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    from grounding.goal import GOAL_METHODS
-    from grounding.networks import KINDS, NetworkConfig
-    from grounding.training import TrainingConfig
+    from probplan_grounding.goal import GOAL_METHODS
+    from probplan_grounding.networks import KINDS, NetworkConfig
+    from probplan_grounding.training import TrainingConfig
 
     network, training = NetworkConfig(), TrainingConfig()
     commands = parser.add_subparsers(dest="action", required=True, metavar="{train,predict}")
@@ -101,11 +101,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from grounding.data import load_dataset
-    from grounding.grounder import SymbolGrounder
-    from grounding.networks import NetworkConfig
-    from grounding.progress import ProgressBar
-    from grounding.training import TrainingConfig
+    from probplan_grounding.data import load_dataset
+    from probplan_grounding.grounder import SymbolGrounder
+    from probplan_grounding.networks import NetworkConfig
+    from probplan_grounding.progress import ProgressBar
+    from probplan_grounding.training import TrainingConfig
 
     out = Path(args.out)
     if not out.parent.is_dir():
@@ -169,8 +169,8 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _predict(args: argparse.Namespace) -> int:
-    from grounding.grounder import SymbolGrounder
-    from sim.symbolic import split_atom
+    from probplan_grounding.grounder import SymbolGrounder
+    from probplan_sim.symbolic import split_atom
 
     grounder = SymbolGrounder.load(args.model)
     state = _read_state(grounder, Path(args.state), args.demo, args.step)
@@ -231,8 +231,8 @@ def _read_state(grounder: Any, path: Path, demo: int, step: int) -> np.ndarray:
 
 
 def _demonstration(grounder: Any, path: Path, index: int, option: str):
-    from grounding.data import load_dataset
-    from grounding.signature import Signature
+    from probplan_grounding.data import load_dataset
+    from probplan_grounding.signature import Signature
 
     dataset = load_dataset(path)
     mismatch = grounder.signature.mismatch(Signature.of(dataset))

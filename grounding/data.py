@@ -13,7 +13,7 @@ import zipfile
 from pathlib import Path
 
 from probplan.errors import InputError
-from sim.dataset import Dataset
+from probplan_sim.dataset import Dataset
 
 
 def load_dataset(path: str | Path) -> Dataset:

@@ -23,15 +23,22 @@ import numpy as np
 import torch
 from torch import nn
 
-from grounding.goal import AtomDynamics, recognise_goal
-from grounding.labels import dataset_labels
-from grounding.networks import NetworkConfig, build, field_statistics
-from grounding.signature import Signature
-from grounding.training import EpochReport, TrainingConfig, TrainingReport, split_demos, torch_threads, train
 from probplan.errors import InputError
+from probplan_grounding.goal import AtomDynamics, recognise_goal
+from probplan_grounding.labels import dataset_labels
+from probplan_grounding.networks import NetworkConfig, build, field_statistics
+from probplan_grounding.signature import Signature
+from probplan_grounding.training import (
+    EpochReport,
+    TrainingConfig,
+    TrainingReport,
+    split_demos,
+    torch_threads,
+    train,
+)
 
 if TYPE_CHECKING:
-    from sim.dataset import Dataset, Demonstration
+    from probplan_sim.dataset import Dataset, Demonstration
 
 FORMAT = "probplan-sgn/1"
 DECIMALS = 6  # probabilities in JSON problems; an init atom that rounds to 0 is left out

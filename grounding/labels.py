@@ -31,8 +31,8 @@ from probplan.pddl import syntax as ast
 from probplan.task import Action, Task
 
 if TYPE_CHECKING:
-    from grounding.signature import Signature
-    from sim.dataset import Dataset, Demonstration
+    from probplan_grounding.signature import Signature
+    from probplan_sim.dataset import Dataset, Demonstration
 
 
 class AnnotationError(InputError):
@@ -51,7 +51,7 @@ class SymbolicStates:
     @classmethod
     def of(cls, signature: Signature) -> SymbolicStates:
         from probplan.ground import ground
-        from sim.symbolic import load_domain, problem
+        from probplan_sim.symbolic import load_domain, problem
 
         domain = load_domain(signature.domain)
         every_atom = problem("labels", domain.name, signature.typed_objects, signature.vocabulary, ())
@@ -116,7 +116,7 @@ def dataset_labels(dataset: Dataset, signature: Signature) -> np.ndarray:
 
 def _action_name(text: str) -> str | None:
     """``"(Stack a  b)"`` → ``"(stack a b)"``, as the task names actions; None if malformed."""
-    from sim.symbolic import ActionError, atom_text, split_atom
+    from probplan_sim.symbolic import ActionError, atom_text, split_atom
 
     try:
         return atom_text(*split_atom(text))

@@ -38,7 +38,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from grounding.signature import Signature
+from probplan_grounding.signature import Signature
 
 KINDS = ("modular", "flat")
 MIN_SCALE = 0.05

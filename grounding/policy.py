@@ -29,9 +29,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from grounding.networks import ModularSGN, NetworkConfig, Standardise, field_statistics, mlp
-from grounding.signature import Signature
-from grounding.training import torch_threads
+from probplan_grounding.networks import ModularSGN, NetworkConfig, Standardise, field_statistics, mlp
+from probplan_grounding.signature import Signature
+from probplan_grounding.training import torch_threads
 
 STOP = "stop"
 
@@ -66,7 +66,7 @@ class PolicyNetwork(nn.Module):
         mean: np.ndarray,
         std: np.ndarray,
     ) -> None:
-        from sim.symbolic import split_atom
+        from probplan_sim.symbolic import split_atom
 
         super().__init__()
         self.actions = tuple(actions)

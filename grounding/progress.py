@@ -11,7 +11,7 @@ import sys
 import time
 from typing import TextIO
 
-from grounding.training import EpochReport
+from probplan_grounding.training import EpochReport
 
 BAR = 24  # characters
 

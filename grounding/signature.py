@@ -22,7 +22,7 @@ from probplan.errors import InputError
 from probplan.pddl import syntax as ast
 
 if TYPE_CHECKING:
-    from sim.dataset import Dataset
+    from probplan_sim.dataset import Dataset
 
 GRIPPER = "gripper"  # the layout's label prefix of the gripper's entries, not an object
 POSE_FIELDS = ("x", "y", "z", "qx", "qy", "qz", "qw")  # an object's entries (docs/sim.md)
@@ -49,7 +49,7 @@ class Signature:
 
     @classmethod
     def of(cls, dataset: Dataset) -> Signature:
-        from sim.symbolic import load_domain
+        from probplan_sim.symbolic import load_domain
 
         objects = layout_objects(dataset.labels)
         domain = load_domain(dataset.domain)
@@ -109,7 +109,7 @@ class Signature:
     @cached_property
     def predicates(self) -> tuple[PredicateAtoms, ...]:
         """The vocabulary grouped by predicate, predicates sorted by name."""
-        from sim.symbolic import split_atom
+        from probplan_sim.symbolic import split_atom
 
         index = {name: i for i, name in enumerate(self.objects)}
         grouped: dict[str, list[tuple[int, tuple[int, ...]]]] = {}
@@ -172,7 +172,7 @@ def object_types(domain: ast.Domain, objects: Sequence[str], vocabulary: Sequenc
     its type (an object in no atom is just an ``object``).
     """
     from probplan.jsonproblem import fits
-    from sim.symbolic import split_atom
+    from probplan_sim.symbolic import split_atom
 
     signatures = {p.name: p.params for p in domain.predicates}
     fills: dict[str, set[str]] = {name: set() for name in objects}

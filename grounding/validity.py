@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from grounding.signature import Signature
+from probplan_grounding.signature import Signature
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class MutexCheck:
         """The groups of the domain's invariants that hold in ``reachable`` (a real state)."""
         from probplan import normalize as nz
         from probplan.invariants import find_invariants, mutex_keys
-        from sim.symbolic import load_domain, problem, split_atom
+        from probplan_sim.symbolic import load_domain, problem, split_atom
 
         domain = load_domain(signature.domain)
         normal = nz.normalize(domain, problem("mutex", domain.name, signature.typed_objects, reachable, ()))

@@ -34,8 +34,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "ground": ("probplan.commands.ground", "ground a problem and report atom, action, axiom counts"),
     "validate": ("probplan.commands.validate", "check a plan on the lifted PDDL semantics"),
     "simulate": ("probplan.belief.command_simulate", "attempt a plan's actions on a belief"),
-    "demo": ("sim.command", "record a simulated demonstration (needs the [sim] extra)"),
-    "sgn": ("grounding.command", "train and query Symbol Grounding Networks (needs [sgn])"),
+    "demo": ("probplan_sim.command", "record a simulated demonstration (needs the [sim] extra)"),
+    "sgn": ("probplan_grounding.command", "train and query Symbol Grounding Networks (needs [sgn])"),
     "experiment": ("probplan.experiment.command", "run the one-shot imitation experiments"),
 }
 

@@ -4,13 +4,13 @@ Headless (``p.DIRECT``), deterministic given a seed, one physics client per envi
 See docs/sim.md for the scenes, the state vector layout and the dataset format.
 """
 
-from sim.dataset import Dataset, Demonstration
-from sim.demo import record
-from sim.env import Outcome, StateLayout
-from sim.sorting import ObjectSortingEnv
-from sim.stacking import BlockStackingEnv
-from sim.symbolic import ActionError
-from sim.tasks import (
+from probplan_sim.dataset import Dataset, Demonstration
+from probplan_sim.demo import record
+from probplan_sim.env import Outcome, StateLayout
+from probplan_sim.sorting import ObjectSortingEnv
+from probplan_sim.stacking import BlockStackingEnv
+from probplan_sim.symbolic import ActionError
+from probplan_sim.tasks import (
     SortingTask,
     StackingTask,
     generate_sorting_task,

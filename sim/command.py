@@ -47,8 +47,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sim.dataset import Dataset
-    from sim.demo import record
+    from probplan_sim.dataset import Dataset
+    from probplan_sim.demo import record
 
     size = _image_size(args.size)
     out = Path(args.out)
@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _write_demo_files(demo, directory: Path) -> list[str]:
     """plan.txt, and with images frames/step_*.png and demo.gif, in ``directory``."""
-    from sim.render import save_frames, save_gif
+    from probplan_sim.render import save_frames, save_gif
 
     directory.mkdir(parents=True, exist_ok=True)
     plan_file = directory / "plan.txt"
@@ -127,7 +127,7 @@ def _scene(args: argparse.Namespace, size: tuple[int, int]):
             raise InputError(
                 f"--preplaced must be between 0 and --items ({args.items}), got {args.preplaced}"
             )
-        from sim.sorting import ObjectSortingEnv
+        from probplan_sim.sorting import ObjectSortingEnv
 
         env = ObjectSortingEnv(args.items, placement_noise=args.noise, image_size=size)
         return env, None, {"preplaced": args.preplaced}
@@ -137,7 +137,7 @@ def _scene(args: argparse.Namespace, size: tuple[int, int]):
         raise InputError(f"--blocks must be at least 1, got {args.blocks}")
     tasks = None
     if args.ntp is not None:
-        from sim.tasks import load_ntp_tasks
+        from probplan_sim.tasks import load_ntp_tasks
 
         tasks = load_ntp_tasks(args.ntp or None)
         if not tasks:
@@ -148,7 +148,7 @@ def _scene(args: argparse.Namespace, size: tuple[int, int]):
         tasks = tasks[index:] + tasks[:index]
     elif args.task is not None:
         raise InputError("--task picks a task of the NTP task set; give --ntp too")
-    from sim.stacking import BlockStackingEnv
+    from probplan_sim.stacking import BlockStackingEnv
 
     env = BlockStackingEnv(args.blocks, placement_noise=args.noise, image_size=size)
     return env, tasks, {"towers": args.towers}

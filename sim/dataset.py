@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from sim.env import TabletopEnv
+    from probplan_sim.env import TabletopEnv
 
 FORMAT = "probplan-sim-demos/1"
 

@@ -17,9 +17,9 @@ import numpy as np
 
 from probplan.errors import ProbplanError
 from probplan.outcome import Limits, Status
-from sim import symbolic
-from sim.dataset import Demonstration
-from sim.env import TabletopEnv
+from probplan_sim import symbolic
+from probplan_sim.dataset import Demonstration
+from probplan_sim.env import TabletopEnv
 
 # Optimal plans, as an expert demonstrates: A* with LM-cut takes ~0.13 s on an NTP task,
 # greedy search with h_FF ~0.04 s but adds ~4.5 needless actions per task (benchmarks/sim.py).

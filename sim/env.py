@@ -24,8 +24,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from probplan.pddl.syntax import Problem
-from sim import symbolic
-from sim.world import Camera, Physics, World
+from probplan_sim import symbolic
+from probplan_sim.world import Camera, Physics, World
 
 POSE_FIELDS = ("x", "y", "z", "qx", "qy", "qz", "qw")
 GRIPPER_FIELDS = ("x", "y", "z", "closed")
@@ -159,7 +159,7 @@ class TabletopEnv(ABC):
     def execute(self, action: str) -> Outcome:
         """Attempt a ground action such as ``"(stack cube_1 cube_0)"``.
 
-        Raises :class:`sim.symbolic.ActionError` for a string that is no action of the domain
+        Raises :class:`probplan_sim.symbolic.ActionError` for a string that is no action of the domain
         over this scene's objects; returns a failed outcome, with nothing changed, when the
         action's precondition is false in the scene.
         """

@@ -16,7 +16,7 @@ from functools import cached_property
 import numpy as np
 import pybullet as p
 
-from sim.geometry import box_corners
+from probplan_sim.geometry import box_corners
 
 Rgba = tuple[float, float, float, float]
 

@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from sim.env import TABLE_TOP, TabletopEnv
-from sim.geometry import sorting_atoms
-from sim.shapes import Bin, Box, ConvexMesh, Cylinder, Rgba, Shape
-from sim.tasks import CATEGORIES, SortingTask, generate_sorting_task
-from sim.world import UPRIGHT, Camera
+from probplan_sim.env import TABLE_TOP, TabletopEnv
+from probplan_sim.geometry import sorting_atoms
+from probplan_sim.shapes import Bin, Box, ConvexMesh, Cylinder, Rgba, Shape
+from probplan_sim.tasks import CATEGORIES, SortingTask, generate_sorting_task
+from probplan_sim.world import UPRIGHT, Camera
 
 ITEM_SHAPES: dict[str, Shape] = {
     "cube": Box((0.02, 0.02, 0.02)),

@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from sim.env import TABLE_TOP, TabletopEnv
-from sim.geometry import stacking_atoms
-from sim.shapes import Box, Rgba
-from sim.tasks import StackingTask, block_names, check_stacking_task, generate_stacking_task
-from sim.world import UPRIGHT, Camera
+from probplan_sim.env import TABLE_TOP, TabletopEnv
+from probplan_sim.geometry import stacking_atoms
+from probplan_sim.shapes import Box, Rgba
+from probplan_sim.tasks import StackingTask, block_names, check_stacking_task, generate_stacking_task
+from probplan_sim.world import UPRIGHT, Camera
 
 GRID_SPACING = 0.10
 GRID_JITTER = 0.03

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from sim.shapes import Bin, Box, Rgba, Shape
+from probplan_sim.shapes import Bin, Box, Rgba, Shape
 
 UPRIGHT = (0.0, 0.0, 0.0, 1.0)
 

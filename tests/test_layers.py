@@ -57,7 +57,8 @@ def imports(blocked: list[str], skipped: list[str] = ()) -> dict:  # type: ignor
 
 
 def test_the_core_imports_neither_torch_pybullet_nor_the_satellites():
-    result = imports(["torch", "pybullet", "grounding", "sim", "PIL", "matplotlib", "dask", "distributed"])
+    satellites = ["probplan_grounding", "probplan_sim", "grounding", "sim"]
+    result = imports(["torch", "pybullet", *satellites, "PIL", "matplotlib", "dask", "distributed"])
     assert result["failed"] == {}
     assert {"probplan.api", "probplan.search.best_first", "probplan.belief.decode"} <= set(result["imported"])
     assert any(name.startswith("probplan.experiment.") for name in result["imported"])

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from probplan.errors import InputError
-from sim.tasks import NTP_SHAPES, NTP_TASK_FILE, load_ntp_tasks, shape_distribution
+from probplan_sim.tasks import NTP_SHAPES, NTP_TASK_FILE, load_ntp_tasks, shape_distribution
 
 ROOT = Path(__file__).parent.parent
 

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 import torch
 
-from grounding.labels import AnnotationError, SymbolicStates, dataset_labels
-from grounding.signature import Signature, layout_objects
 from probplan.errors import InputError
-from sim.dataset import Dataset
+from probplan_grounding.labels import AnnotationError, SymbolicStates, dataset_labels
+from probplan_grounding.signature import Signature, layout_objects
+from probplan_sim.dataset import Dataset
 
 torch.set_num_threads(1)
 
@@ -26,7 +26,7 @@ torch.set_num_threads(1)
 @cache
 def small_dataset(domain: str, count: int = 4) -> Dataset:
     """``count`` demonstrations: 4 cubes (some starting in towers) or 4 items (2 preplaced)."""
-    from sim import BlockStackingEnv, ObjectSortingEnv, record
+    from probplan_sim import BlockStackingEnv, ObjectSortingEnv, record
 
     if domain == "stacking":
         with BlockStackingEnv(4) as env:

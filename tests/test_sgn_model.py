@@ -12,12 +12,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_sgn_data import small_dataset
 
-from grounding.goal import AtomDynamics, recognise_goal
-from grounding.grounder import SymbolGrounder
-from grounding.networks import NetworkConfig, StackedMLP, build, field_statistics
-from grounding.signature import Signature
-from grounding.training import TrainingConfig, split_demos
 from probplan.errors import InputError
+from probplan_grounding.goal import AtomDynamics, recognise_goal
+from probplan_grounding.grounder import SymbolGrounder
+from probplan_grounding.networks import NetworkConfig, StackedMLP, build, field_statistics
+from probplan_grounding.signature import Signature
+from probplan_grounding.training import TrainingConfig, split_demos
 
 torch.set_num_threads(1)
 

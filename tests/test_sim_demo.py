@@ -10,11 +10,11 @@ import pytest
 from PIL import Image
 
 from probplan.cli import main
-from sim.dataset import FORMAT, Dataset
-from sim.demo import record
-from sim.sorting import ObjectSortingEnv
-from sim.stacking import BlockStackingEnv
-from sim.tasks import load_ntp_tasks
+from probplan_sim.dataset import FORMAT, Dataset
+from probplan_sim.demo import record
+from probplan_sim.sorting import ObjectSortingEnv
+from probplan_sim.stacking import BlockStackingEnv
+from probplan_sim.tasks import load_ntp_tasks
 
 SAMPLE = Path(__file__).parent / "data" / "ntp" / "stack_sample.json"
 

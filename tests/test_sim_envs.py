@@ -7,12 +7,12 @@ import pybullet as p
 import pytest
 
 from probplan.ground import ground
-from sim import symbolic
-from sim.env import StateLayout
-from sim.sorting import ObjectSortingEnv
-from sim.stacking import BlockStackingEnv
-from sim.symbolic import ActionError
-from sim.tasks import StackingTask
+from probplan_sim import symbolic
+from probplan_sim.env import StateLayout
+from probplan_sim.sorting import ObjectSortingEnv
+from probplan_sim.stacking import BlockStackingEnv
+from probplan_sim.symbolic import ActionError
+from probplan_sim.tasks import StackingTask
 
 ACTIONS_PER_DOMAIN = 200
 BOTH_DOMAINS = pytest.mark.parametrize(
@@ -322,7 +322,7 @@ def test_placements_come_to_rest_before_the_step_budget():
 
 
 def test_convex_shapes_carry_their_mass_at_the_centroid():
-    from sim.shapes import ConvexMesh
+    from probplan_sim.shapes import ConvexMesh
 
     assert np.allclose(ConvexMesh.pyramid(0.04, 0.04).centre_of_mass, (0.0, 0.0, -0.01))  # a quarter up
     assert np.allclose(ConvexMesh.prism(3, 0.025, 0.04).centre_of_mass, (0.0, 0.0, 0.0), atol=1e-12)

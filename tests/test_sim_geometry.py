@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.geometry import (
+from probplan_sim.geometry import (
     box_corners,
     lowest_points,
     rotation_matrices,

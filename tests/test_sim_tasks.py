@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from probplan.errors import InputError
-from sim.tasks import (
+from probplan_sim.tasks import (
     NTP_SHAPES,
     StackingTask,
     block_names,

@@ -6,7 +6,7 @@ store and returns a summary; what it finds already in the store (the demonstrati
 trained models, finished method fragments) it reuses, so re-running a cell after an
 interruption recomputes only what is missing.
 
-The learned models of a cell: the SGN (grounding.SymbolGrounder, Algorithm 1) and the
+The learned models of a cell: the SGN (probplan_grounding.SymbolGrounder, Algorithm 1) and the
 policy baseline, both trained on the same demonstrations.  The oracle learns nothing; it
 is its own cell, ``size`` 0.
 """
@@ -57,8 +57,8 @@ class CellResult:
 
 def demonstrations(env: Any, store: Store, name: str, wanted: list[Demonstrated]) -> Any:
     """The dataset of ``wanted``'s demonstrations, from the store when it holds them."""
-    from sim.dataset import Dataset
-    from sim.demo import record
+    from probplan_sim.dataset import Dataset
+    from probplan_sim.demo import record
 
     path = store.data(name)
     if path.exists():
@@ -116,10 +116,10 @@ def run_cell(config: ExperimentConfig, size: int, seed: int, max_size: int) -> C
 
 
 def _train(config: ExperimentConfig, store: Store, training: Any, size: int, seed: int, todo, actions) -> Any:
-    from grounding.grounder import SymbolGrounder
-    from grounding.policy import DemonstrationPolicy, PolicyConfig
-    from grounding.training import TrainingConfig
     from probplan.experiment.methods import Learned
+    from probplan_grounding.grounder import SymbolGrounder
+    from probplan_grounding.policy import DemonstrationPolicy, PolicyConfig
+    from probplan_grounding.training import TrainingConfig
 
     grounder = policy = None
     if any(m != "policy" for m in todo):
@@ -203,7 +203,7 @@ class _Cell:
     env: Any
     learned: Any  # methods.Learned
     instances: list[Any]  # protocol.TestInstance
-    test_demos: Any  # sim.Dataset, a demonstration per instance
+    test_demos: Any  # probplan_sim.Dataset, a demonstration per instance
     vocabulary: VocabularyTask
     readings: dict[int, tuple[int, int]]
     size: int

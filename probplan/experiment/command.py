@@ -25,7 +25,7 @@ from pathlib import Path
 from probplan.errors import InputError
 
 QUICK = {"seeds": 1, "test_tasks": 10, "policy_steps": 500}
-SGN_TRAINING = ("epochs", "patience", "min_steps")  # grounding.training.TrainingConfig fields
+SGN_TRAINING = ("epochs", "patience", "min_steps")  # probplan_grounding.training.TrainingConfig fields
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

@@ -38,9 +38,9 @@ from probplan.experiment.planners import (
 from probplan.experiment.rectify import RECTIFIERS
 
 if TYPE_CHECKING:
-    from grounding.grounder import SymbolGrounder
-    from grounding.policy import DemonstrationPolicy
-    from sim.dataset import Demonstration
+    from probplan_grounding.grounder import SymbolGrounder
+    from probplan_grounding.policy import DemonstrationPolicy
+    from probplan_sim.dataset import Demonstration
 
 METHODS = ("cp", "cp-whole", "sp", "sp-heuristics", "mpv", "robust", "policy", "oracle")
 LEARNED = tuple(m for m in METHODS if m != "oracle")
@@ -102,7 +102,7 @@ class PolicyController:
     per_step: bool = True
 
     def decide(self, observation: Observation) -> PlanOutcome:
-        from grounding.policy import STOP
+        from probplan_grounding.policy import STOP
 
         action = self.policy.next_action(observation.state, self.goal_state, observation.failed)
         return PlanOutcome((), "stop") if action == STOP else PlanOutcome((action,), "policy")

@@ -75,7 +75,7 @@ class VocabularyTask:
     @classmethod
     def of(cls, domain: ast.Domain, objects: dict[str, str], vocabulary: Sequence[str]) -> VocabularyTask:
         from probplan.ground import ground
-        from sim.symbolic import problem
+        from probplan_sim.symbolic import problem
 
         every_atom = problem("vocabulary", domain.name, objects, vocabulary, ())
         every_atom = dataclasses.replace(every_atom, goal=ast.TRUE)

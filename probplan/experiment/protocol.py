@@ -39,7 +39,7 @@ SPLIT_SEED = 2019
 class Demonstrated:
     """A task with the scene its demonstration is recorded in."""
 
-    task: Any  # sim.StackingTask or sim.SortingTask
+    task: Any  # probplan_sim.StackingTask or probplan_sim.SortingTask
     seed: int
     options: dict[str, Any]
 
@@ -90,8 +90,8 @@ class StackingProtocol(Protocol):
     ON_TOP_RADIUS = 0.05  # the NTP on_top relation: within 5 cm in x-y, and higher
 
     def __init__(self, ntp_file: str | Path | None = None) -> None:
-        """``ntp_file`` None: the NTP task set the package ships (sim.tasks.NTP_TASK_FILE)."""
-        from sim.tasks import load_ntp_tasks
+        """``ntp_file`` None: the NTP task set the package ships (probplan_sim.tasks.NTP_TASK_FILE)."""
+        from probplan_sim.tasks import load_ntp_tasks
 
         tasks = load_ntp_tasks(ntp_file)
         order = np.random.default_rng(SPLIT_SEED).permutation(len(tasks))
@@ -100,7 +100,7 @@ class StackingProtocol(Protocol):
         self.train_tasks = [tasks[i] for i in order[held_out:]]
 
     def make_env(self) -> Any:
-        from sim.stacking import BlockStackingEnv
+        from probplan_sim.stacking import BlockStackingEnv
 
         return BlockStackingEnv(shadows=False)
 
@@ -149,13 +149,13 @@ class SortingProtocol(Protocol):
         self.train_mappings = [mappings[i] for i in order[self.TEST_MAPPINGS :]]
 
     def make_env(self) -> Any:
-        from sim.sorting import ObjectSortingEnv
+        from probplan_sim.sorting import ObjectSortingEnv
 
         return ObjectSortingEnv(self.ITEMS, shadows=False)
 
     def _task(self, mapping: tuple[int, ...], rng: np.random.Generator, name: str) -> Any:
         """A task of ``mapping``: the items' categories drawn as the simulator draws them."""
-        from sim.tasks import SortingTask, generate_sorting_task
+        from probplan_sim.tasks import SortingTask, generate_sorting_task
 
         drawn = generate_sorting_task(rng, self.ITEMS, name)
         return SortingTask(name, drawn.categories, tuple(mapping))

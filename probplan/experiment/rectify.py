@@ -31,7 +31,7 @@ Rectifier = Callable[[np.ndarray], np.ndarray]
 
 
 def _parse(vocabulary: Sequence[str]) -> list[tuple[str, tuple[str, ...]]]:
-    from sim.symbolic import split_atom
+    from probplan_sim.symbolic import split_atom
 
     return [split_atom(atom) for atom in vocabulary]
 

@@ -341,8 +341,6 @@ class _Encoder:
                     if set_by_add[var] != value:
                         raise _Broken(self.group_of_var[var])
                     continue
-                if cond.get(var, value) != value:
-                    continue  # the condition says another atom of the variable is true
                 adds.append(Effect(tuple(sorted(cond.items())), var, pre.get(var, -1), value))
         deleted_vars = {e.var for e in deletes}
         # an add that keeps its variable's value does nothing, unless a delete came first

@@ -184,6 +184,8 @@ def validate(
     from probplan.pddl.plan import parse_plan
     from probplan.validate import validate as _validate
 
+    if isinstance(plan, Plan) and plan.steps is None:
+        raise ValueError(f"no plan to validate: the search ended {plan.status.value}")
     if isinstance(plan, str):
         steps: list[PlanStep] = list(parse_plan(plan, "<plan>"))
     else:

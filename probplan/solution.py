@@ -45,7 +45,7 @@ class Plan:
     times: Mapping[str, float] = field(default_factory=dict)
 
     @classmethod
-    def from_search(cls, task: Task, result: SearchResult, times: Mapping[str, float] = ()) -> Plan:
+    def from_search(cls, task: Task, result: SearchResult, times: Mapping[str, float] | None = None) -> Plan:
         """The plan of a search result on ``task``, its action indices turned into steps."""
         steps = None
         if result.status.has_plan and result.plan is not None:
@@ -59,7 +59,7 @@ class Plan:
             expanded=result.expanded,
             generated=result.generated,
             statistics=dict(result.statistics),
-            times=dict(times),
+            times=dict(times or {}),
         )
 
     @property

@@ -47,6 +47,8 @@ def test_an_unsolvable_problem_has_no_plan_to_write(tmp_path):
     assert plan.status is Status.UNSOLVABLE and plan.steps is None and not plan.found
     with pytest.raises(ValueError, match="unsolvable"):
         plan.write(tmp_path / "x.plan")
+    with pytest.raises(ValueError, match="no plan to validate"):
+        api.validate(domain, impossible, plan)
 
 
 def test_the_plan_file_is_the_command_lines_and_reads_back(tmp_path):

@@ -1,10 +1,11 @@
 """The core's layers, as imports: what may import what (docs/api.md, "Layers").
 
-The core package imports neither torch, pybullet nor the satellites ``grounding`` and
-``sim`` (which import the core), and the library never imports the command line
-(``probplan.cli``, ``probplan.commands``): each test imports every module of the core in a
-fresh interpreter whose import system refuses the forbidden names, so a module-level import
-of one anywhere fails here, not on a user's machine without the extra.
+The core package imports neither torch, pybullet nor the satellites ``probplan_grounding``
+and ``probplan_sim`` (the folders grounding/ and sim/, which import the core), and the
+library never imports the command line (``probplan.cli``, ``probplan.commands``): each test
+imports every module of the core in a fresh interpreter whose import system refuses the
+forbidden names, so a module-level import of one anywhere fails here, not on a user's
+machine without the extra.
 """
 
 from __future__ import annotations

@@ -136,10 +136,11 @@ def solve(
 
     ``search`` and ``heuristic`` are ``probplan solve``'s (docs/search.md; None takes the
     defaults, lazy greedy search with hFF); ``limits`` a :class:`Limits`, or seconds from
-    now.  ``options`` go to :func:`probplan.search.plan` (``weight``, ``preferred``,
-    ``heuristic_costs``, ``progress``).  The plan's ``times`` has the parse (files
-    only), ground and search seconds.  A probabilistic ``.json`` problem is planned on
-    with :func:`belief_problem` and :func:`plan_belief`, not here.
+    the call, as ``--time-limit`` counts them (the search stops at the deadline; parsing
+    and grounding are not interrupted).  ``options`` go to :func:`probplan.search.plan`
+    (``weight``, ``preferred``, ``heuristic_costs``, ``progress``).  The plan's ``times``
+    has the parse (files only), ground and search seconds.  A probabilistic ``.json``
+    problem is planned on with :func:`belief_problem` and :func:`plan_belief`, not here.
     """
     from probplan.search import DEFAULT_SEARCH
     from probplan.search import plan as search_plan
@@ -149,6 +150,8 @@ def solve(
             f"'{problem}' is a probabilistic (JSON) problem; plan on it with "
             "api.plan_belief(api.belief_problem(...)) or 'probplan solve'"
         )
+    if not isinstance(limits, Limits):
+        limits = Limits.from_seconds(limits)
     times = StageTimes()
     if isinstance(domain, ast.Domain) and isinstance(problem, ast.Problem):
         with times.stage("ground"):
@@ -157,8 +160,6 @@ def solve(
         raise TypeError("solve takes two files, or the parsed domain and problem api.load returns")
     else:
         task = load_task(domain, problem, times=times)
-    if not isinstance(limits, Limits):
-        limits = Limits.from_seconds(limits)
     with times.stage("search"):
         result = search_plan(task, search or DEFAULT_SEARCH, heuristic, limits, **options)
     return Plan.from_search(task, result, times.seconds)

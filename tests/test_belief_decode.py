@@ -200,6 +200,20 @@ def test_readings_come_in_order_and_differ(problem):
     assert len(keys) == len(readings)
 
 
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problems())
+def test_an_excluded_goal_is_never_read_again(problem):
+    task, initial, goal = problem
+    decoder = Decoder(task, initial, goal)
+    readings = decoder.readings()
+    first = next(readings)
+    decoder.exclude_goal(first)
+    listed = goal.index >= 0
+    for later in itertools.islice(readings, 3):
+        assert (later.goal[listed] != first.goal[listed]).any()
+        assert later.log_probability <= first.log_probability + 1e-6
+
+
 def test_crisp_valid_belief_decodes_to_itself():
     task = task_named("gripper")
     initial = np.zeros(task.num_basic)

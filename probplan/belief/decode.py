@@ -310,6 +310,22 @@ class Decoder:
                 return
             self._found.append(columns)
 
+    def exclude_goal(self, reading: Reading) -> None:
+        """Every later reading has a goal other than ``reading``'s (in some listed goal atom
+        of the task): for a goal no plan was found for, whatever the state."""
+        in_task = self.goal.index >= 0
+        columns = self.goal_column[self.goal.index[in_task]]
+        if not len(columns):
+            return
+        values = reading.goal[in_task]
+        self._solver.addRow(
+            1.0 - float(values.sum()),
+            np.inf,
+            len(columns),
+            columns.astype(np.int32),
+            np.where(values, -1.0, 1.0),
+        )
+
     def samples(self, count: int, rng: np.random.Generator) -> list[Reading]:
         """``count`` valid pairs drawn by perturb-and-MAP (see the module doc)."""
         sampler = Decoder(self.task, self.initial, self.goal)  # its own model: no cuts

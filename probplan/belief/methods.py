@@ -52,6 +52,7 @@ class MethodOptions:
     candidates: int = 4  # robust: reachable pairs planned for and compared
     samples: int = 32  # valid pairs drawn to estimate success probabilities (0: none)
     seed: int = 0  # of the draws: the same problem gives the same answer
+    goal_cuts: bool = True  # mpv and robust: a goal not reached within the budget is not read again
 
 
 @dataclass(frozen=True)
@@ -297,7 +298,14 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
     with one: nothing in it is clear, a relaxed dead end).  The most probable pair gets the
     whole budget; the next ones an eighth of it each (at least 1000 expansions), or, once a
     pair was planned for, ten times its expansions; all of them together at most twice the
-    budget."""
+    budget.
+
+    A pair proved unreachable (a relaxed dead end, an exhausted space) is passed over as a
+    pair; one whose search ran out of budget without a proof (``goal_cuts``) is taken to
+    have the wrong goal, and no later reading reads that goal again.  The budget is far
+    above what a valid pair of the benchmarks needs, and the next most probable pairs of a
+    wrong goal differ from it in the state alone: with pair cuts only, a goal read with a
+    cycle took all 32 readings (stacking at σ = 3: 11 % of the decoded goals)."""
     tried = spent = 0
     share = max(1000, options.plan_expansions // 8)
     budget = options
@@ -317,6 +325,8 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
         if result.plan is not None or result.status is Status.TIMEOUT:
             yield tried, reading, result
             share = min(share, max(1000, 10 * result.expanded))
+        elif result.status is Status.UNSOLVED and options.goal_cuts:
+            decoder.exclude_goal(reading)
         budget = dataclasses.replace(options, plan_expansions=share)
     yield tried, None, None
 

@@ -1,0 +1,115 @@
+"""The belief filter against enumeration.
+
+Pushing a product belief through a plan with the executor's semantics (a rejected action
+drops the rest of the plan) is exact for plans without conditional effects: the "still
+running" branch stays a product distribution (conditioning on a conjunction of literals and
+applying fixed adds and deletes keep the atoms independent), and each "stopped at step i"
+branch is that product conditioned on step i's precondition failing, whose marginals are
+exact too.  The enumeration below shares no code with the filter.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_belief_oracle import beliefs, states, tasks
+
+from probplan.belief.filter import BeliefFilter, fuse, predict
+from probplan.belief.model import compile_model
+from probplan.task import Task
+
+EXACT = 1e-12
+
+
+def executed_marginals(task: Task, p: np.ndarray, plan: tuple[int, ...]) -> np.ndarray:
+    """P(atom) after attempting ``plan`` from every state of ``p``; a rejected action ends it."""
+    marginals = np.zeros(task.num_basic)
+    for state, weight in states(p):
+        for index in plan:
+            if not task.applicable(state, task.actions[index]):
+                break
+            state = task.successor(state, task.actions[index])
+        for atom in state:
+            marginals[atom] += weight
+    return marginals
+
+
+@st.composite
+def task_belief_plan(draw, conditional: bool):
+    task = draw(tasks(max_atoms=7, conditional=conditional))
+    plan = tuple(draw(st.lists(st.integers(0, len(task.actions) - 1), max_size=5)))
+    return task, draw(beliefs(task.num_basic)), plan
+
+
+@settings(max_examples=150, deadline=None)
+@given(task_belief_plan(conditional=False))
+def test_the_prediction_is_the_enumerated_outcome_of_the_plan(case):
+    task, p, plan = case
+    predicted = predict(compile_model(task), p, plan)
+    assert np.abs(predicted - executed_marginals(task, p, plan)).max() <= EXACT
+
+
+@settings(max_examples=100, deadline=None)
+@given(task_belief_plan(conditional=True))
+def test_one_step_is_exact_with_conditional_effects_and_many_stay_probabilities(case):
+    task, p, plan = case
+    model = compile_model(task)
+    predicted = predict(model, p, plan)
+    assert ((predicted >= -EXACT) & (predicted <= 1 + EXACT)).all()
+    if plan:
+        first = plan[:1]
+        assert np.abs(predict(model, p, first) - executed_marginals(task, p, first)).max() <= EXACT
+
+
+@settings(max_examples=100, deadline=None)
+@given(task_belief_plan(conditional=True))
+def test_without_stopping_the_prediction_is_the_planners_attempts(case):
+    task, p, plan = case
+    model = compile_model(task)
+    attempted = p.copy()
+    for action in plan:
+        attempted = model.attempt(attempted, action)
+    assert np.abs(predict(model, p, plan, stop_on_rejection=False) - attempted).max() <= EXACT
+
+
+def test_fusing_adds_log_odds():
+    prior, look = np.array([0.8, 0.5, 0.1, 1.0]), np.array([0.8, 0.9, 0.9, 0.2])
+    fused = fuse(prior, look)
+    assert abs(fused[0] - 0.64 / (0.64 + 0.04)) < EXACT  # odds 4 · 4
+    assert abs(fused[1] - 0.9) < EXACT and abs(fused[2] - 0.5) < EXACT
+    assert fused[3] > 0.999  # a certain prior is overruled only by a certain look
+
+
+def test_repeated_looks_at_an_unchanged_state_sharpen_the_posterior():
+    # one atom, one action that needs it and does nothing else: plans that are all rejected
+    task = Task("t", "d", ("(p0)", "(p1)"), 2, frozenset(), (), (), ())
+    model = compile_model(task)
+    rng = np.random.default_rng(0)
+    truth = np.array([1.0, 0.0])
+    wrong_single = wrong_fused = 0
+    for _ in range(300):
+        tracker = BeliefFilter(model, drift=0.0)
+        for _ in range(5):
+            logits = np.where(truth > 0.5, 1.0, -1.0) + 2.0 * rng.standard_normal(2)
+            look = 1 / (1 + np.exp(-logits))
+            posterior = tracker.observe(look)
+            tracker.attempted(())
+        wrong_single += int(((look > 0.5) != (truth > 0.5)).sum())
+        wrong_fused += int(((posterior > 0.5) != (truth > 0.5)).sum())
+    # one look: Φ(−1/2) ≈ 31 % of the atoms wrong; five fused: Φ(−√5/2) ≈ 13 %
+    assert wrong_fused < 0.6 * wrong_single
+
+
+def test_drift_bounds_a_prediction_and_attempted_needs_a_look():
+    task = Task("t", "d", ("(p0)",), 1, frozenset(), (), (), ())
+    tracker = BeliefFilter(compile_model(task), drift=0.01)
+    try:
+        tracker.attempted(())
+    except ValueError as error:
+        assert "observe" in str(error)
+    else:
+        raise AssertionError("attempted() before a look must fail")
+    tracker.observe(np.array([1.0]))
+    tracker.attempted(())
+    assert abs(tracker.prior[0] - 0.99) < 1e-9

@@ -17,9 +17,9 @@ then the method observes again and re-plans, at most ``MAX_ITERATIONS`` plans.  
 plan ends the episode (``done``), no plan too (``no-plan``).  Success: every goal ``on``
 relation (stacking) / every item in its container (sorting) holds in the true final state.
 
-- **Block Stacking**: 8-block NTP tasks (the protocol's held-out order of
-  /work/shared/ntp/stack_2000.json), every block on the table at the start.
-- **Object Sorting**: tasks of ``sim.tasks.generate_sorting_task`` (8 items), four of them
+- **Block Stacking**: 8-block NTP tasks (the protocol's held-out order of the
+  NTP task set that the package ships), every block on the table at the start.
+- **Object Sorting**: tasks of ``probplan_sim.tasks.generate_sorting_task`` (8 items), four of them
   pre-placed in random containers as the simulator's test scenes are.
 
 Cells: σ at L = 3 and L = 6, and two confusions at σ = 0.5, L = 3, in the goal: ``fig3b``
@@ -61,8 +61,8 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-# Run as a script, this file's folder comes first on sys.path, and "import sim" would find
-# benchmarks/sim.py instead of the package.
+# Run as a script, this file's folder comes first on sys.path, and its modules (sim.py, ...)
+# would shadow packages.
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 import numpy as np  # noqa: E402
@@ -74,7 +74,6 @@ from probplan.experiment.summary import Z_975, wilson  # noqa: E402
 from probplan.outcome import Limits  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-NTP_FILE = Path("/work/shared/ntp/stack_2000.json")
 DEFAULT_OUT = ROOT / "benchmarks" / "results" / "belief-noise"
 MAX_ITERATIONS = 5
 SPLIT_SEED = 2019  # the experiment protocol's: stacking tasks in its held-out order
@@ -149,7 +148,7 @@ class Scene:
 
     @classmethod
     def of(cls, domain: str) -> Scene:
-        from sim.symbolic import SceneDomain, load_domain
+        from probplan_sim.symbolic import SceneDomain, load_domain
 
         pddl = load_domain({"stacking": "blocksworld", "sorting": "sorting"}[domain])
         vocabulary = SceneDomain(pddl, scene_objects(domain)).vocabulary()
@@ -190,7 +189,7 @@ class Scene:
 
 def scene_objects(domain: str) -> dict[str, str]:
     if domain == "stacking":
-        from sim.tasks import block_names
+        from probplan_sim.tasks import block_names
 
         return dict.fromkeys(block_names(BLOCKS), "block")
     items = {f"item_{i}": "item" for i in range(ITEMS)}
@@ -202,9 +201,9 @@ def problems(domain: str, count: int) -> list[Problem]:
 
 
 def stacking_problems(count: int) -> list[Problem]:
-    from sim.tasks import block_names, load_ntp_tasks
+    from probplan_sim.tasks import block_names, load_ntp_tasks
 
-    tasks = load_ntp_tasks(NTP_FILE)
+    tasks = load_ntp_tasks()  # the NTP set the package ships (its MIT licence beside it)
     order = np.random.default_rng(SPLIT_SEED).permutation(len(tasks))
     if count > len(tasks):
         raise SystemExit(f"the NTP file has {len(tasks)} tasks, not {count}")
@@ -226,7 +225,7 @@ def stacking_problems(count: int) -> list[Problem]:
 
 
 def sorting_problems(count: int) -> list[Problem]:
-    from sim.tasks import generate_sorting_task
+    from probplan_sim.tasks import generate_sorting_task
 
     out = []
     for k in range(count):
@@ -246,7 +245,7 @@ def noisy_goal(scene: Scene, problem: Problem, cell: Cell) -> np.ndarray:
     goal = noisy(scene.truth(problem.goal), cell, rng)
     if not cell.confusion:
         return goal
-    from sim.symbolic import atom_text, split_atom
+    from probplan_sim.symbolic import atom_text, split_atom
 
     relations = sorted(problem.success)
     _, (upper, lower) = split_atom(relations[int(rng.integers(len(relations)))])
@@ -341,18 +340,44 @@ def api_methods() -> dict[str, Method]:
         return {}
 
     def method(name: str) -> Method:
-        def plan(scene, observed, goal, truth, true_goal):
+        def plan(scene, observed, goal, truth, true_goal, belief=None):
             model = scene.vocabulary.model
-            answer = module.plan_on_belief(
-                model, scene.vocabulary.goal(goal), scene.vocabulary.belief(observed), method=name
-            )
+            belief = scene.vocabulary.belief(observed) if belief is None else belief
+            answer = module.plan_on_belief(model, scene.vocabulary.goal(goal), belief, method=name)
             steps = None if answer.plan is None else tuple(int(a) for a in answer.plan)
             status = str(getattr(answer.status, "value", answer.status))
             return Answer(steps, status, int(getattr(answer, "expanded", 0)))
 
         return plan
 
-    return {(n if n not in BUILT_IN else f"{n}-api"): method(n) for n in module.METHODS}
+    plain = {(n if n not in BUILT_IN else f"{n}-api"): method(n) for n in module.METHODS}
+    return plain | {f"{n}+filter": Filtered(method(n)) for n in FILTERED if n in module.METHODS}
+
+
+FILTERED = ("mpv", "robust", "cp")
+"""The API's methods also run with probplan.belief.filter between the looks (``NAME+filter``)."""
+
+
+@dataclass
+class Filtered:
+    """A method that plans on the filter's posterior instead of the look alone: the filter
+    fuses every look of the episode with the plans attempted in between (the executor's
+    semantics: a rejected action drops the rest).  ``start`` begins an episode."""
+
+    planner: Callable[..., Answer]
+    filter: object = None
+
+    def start(self, scene: Scene) -> None:
+        from probplan.belief.filter import BeliefFilter
+
+        self.filter = BeliefFilter(scene.vocabulary.model, stop_on_rejection=True)
+
+    def __call__(self, scene, observed, goal, truth, true_goal):
+        posterior = self.filter.observe(scene.vocabulary.belief(observed))
+        answer = self.planner(scene, observed, goal, truth, true_goal, belief=posterior)
+        if answer.plan:
+            self.filter.attempted(answer.plan)
+        return answer
 
 
 # the API's methods that are built-in ones reached through plan_on_belief: available, but
@@ -401,6 +426,8 @@ def run_episode(scene: Scene, problem: Problem, cell: Cell, label: str, method: 
     cpu: list[float] = []
     statuses, lengths, expanded = [], [], []
     stop = "iterations"
+    if hasattr(method, "start"):
+        method.start(scene)
     for iteration in range(1, MAX_ITERATIONS + 1):
         truth = scene.vector(state)
         observed = noisy(truth, cell, noise_rng(scene.domain, cell, problem.index, iteration))

@@ -10,6 +10,9 @@ exact too.  The enumeration below shares no code with the filter.
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -20,6 +23,7 @@ from probplan.belief.model import compile_model
 from probplan.task import Task
 
 EXACT = 1e-12
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def executed_marginals(task: Task, p: np.ndarray, plan: tuple[int, ...]) -> np.ndarray:
@@ -113,3 +117,13 @@ def test_drift_bounds_a_prediction_and_attempted_needs_a_look():
     tracker.observe(np.array([1.0]))
     tracker.attempted(())
     assert abs(tracker.prior[0] - 0.99) < 1e-9
+
+
+def test_the_docs_example_runs(monkeypatch):
+    """docs/belief.md's closed-loop example, as written there."""
+    monkeypatch.chdir(ROOT)
+    section = (ROOT / "docs" / "belief.md").read_text().split("## Closed loops: the belief filter", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    namespace: dict = {}
+    exec(compile(code, "docs/belief.md", "exec"), namespace)
+    assert namespace["tracker"].prior is not None

@@ -17,7 +17,8 @@ import pytest
 from probplan import api
 from probplan.belief.methods import executed
 from probplan.cli import main
-from probplan.errors import EXIT_INPUT_ERROR, EXIT_UNSOLVABLE, EXIT_UNSOLVED_INCOMPLETE
+from probplan.engines.fd import find_downward
+from probplan.errors import EXIT_INPUT_ERROR, EXIT_UNSOLVABLE, EXIT_UNSOLVED_INCOMPLETE, UnsupportedFeature
 
 pytest.importorskip("highspy")
 
@@ -75,6 +76,23 @@ def test_the_default_reaches_the_true_target_of_calibrated_beliefs(seed):
     assert 0.0 <= answer.success_probability <= 1.0
     assert len(answer.beliefs) == len(answer.steps) + 1
     assert [str(step) for step in answer.steps] == [problem.task.actions[a].name for a in answer.actions]
+
+
+@pytest.mark.parametrize("method", ["mpv", "robust"])
+def test_fast_downwards_search_plans_the_decoded_pairs(method):
+    try:
+        find_downward()
+    except UnsupportedFeature:
+        pytest.skip("Fast Downward is not installed (the [fd] extra)")
+    problem, start, target = calibrated_problem(np.random.default_rng(11), 6)
+    answer = api.plan_belief(problem, method, samples=8, classical_engine="fd")
+    assert answer.status == "solved" and reaches(problem, answer.actions, start, target)
+
+
+def test_an_unknown_classical_engine_is_refused():
+    problem, _, _ = calibrated_problem(np.random.default_rng(0), 3)
+    with pytest.raises(ValueError, match="classical engine"):
+        api.plan_belief(problem, classical_engine="lama")
 
 
 def test_sp_fails_where_the_decoded_goal_does_not():

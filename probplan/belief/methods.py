@@ -22,6 +22,7 @@ what it is: docs/belief.md, with the benchmark's numbers.
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -37,6 +38,7 @@ from probplan.outcome import Limits, Status
 from probplan.task import InvariantGroup, Task
 
 THRESHOLD = 0.5
+CLASSICAL_ENGINES = ("probplan", "fd")  # the classical search of sp, mpv and robust
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,9 @@ class MethodOptions:
     classical_search: str = "lazy-gbfs"  # sp, mpv, robust
     classical_heuristic: str | None = None  # None: the search's default (hFF)
     plan_expansions: int = 20000  # per classical plan: beyond it, that pair counts as unreachable
+    classical_engine: str = "probplan"  # or "fd": Fast Downward's search (probplan.engines.fd)
+    fd_config: str | None = None  # fd: a named configuration (None: the engine's default)
+    fd_seconds: float = 60.0  # fd: per most probable pair (the next ones an eighth each)
     readings: int = 32  # mpv and robust: most probable pairs tried before giving up
     candidates: int = 4  # robust: reachable pairs planned for and compared
     samples: int = 32  # valid pairs drawn to estimate success probabilities (0: none)
@@ -83,6 +88,11 @@ def plan_on_belief(
     """Plan with ``method`` from the belief ``initial`` towards ``goal`` (see the module doc)."""
     if method not in METHODS:
         raise ValueError(f"unknown belief method {method!r}; expected one of {', '.join(METHODS)}")
+    if options.classical_engine not in CLASSICAL_ENGINES:
+        raise ValueError(
+            f"unknown classical engine {options.classical_engine!r}; "
+            f"expected one of {', '.join(CLASSICAL_ENGINES)}"
+        )
     initial = np.asarray(initial, dtype=np.float64)
     answer = _PLANNERS[method](model, goal, initial, options, limits, progress)
     if answer.plan is not None and options.samples > 0 and answer.success_probability is None:
@@ -278,15 +288,35 @@ def _classical(
 
 
 def _classical_plan(problem: _Classical, options: MethodOptions, limits: Limits, progress):
-    from probplan.search import plan as classical_plan
+    if options.classical_engine == "fd":
+        result = _fd_plan(problem, options, limits, progress)
+    else:
+        from probplan.search import plan as classical_plan
 
-    budget = Limits(limits.deadline, options.plan_expansions)
-    result = classical_plan(
-        problem.task, options.classical_search, options.classical_heuristic, budget, progress=progress
-    )
+        budget = Limits(limits.deadline, options.plan_expansions)
+        result = classical_plan(
+            problem.task, options.classical_search, options.classical_heuristic, budget, progress=progress
+        )
     if result.plan is None:
         return result
     return dataclasses.replace(result, plan=tuple(problem.actions[i] for i in result.plan))
+
+
+def _fd_plan(problem: _Classical, options: MethodOptions, limits: Limits, progress):
+    """Fast Downward's search on the decoded pair, within ``options.fd_seconds`` (its budget
+    is time: FD counts no expansions for us); out of that budget is "unsolved", as a
+    spent expansion budget is, and only the caller's own time limit is a timeout."""
+    from probplan.engines import fd
+
+    now = time.monotonic()
+    deadline = now + options.fd_seconds
+    own = limits.deadline is None or deadline < limits.deadline
+    budget = Limits(deadline if own else limits.deadline)
+    config = options.fd_config or fd.DEFAULT_CONFIG
+    result = fd.plan(problem.task, config, limits=budget, log=None)
+    if result.status is Status.TIMEOUT and own:
+        return dataclasses.replace(result, status=Status.UNSOLVED)
+    return result
 
 
 def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, limits, progress):
@@ -298,7 +328,8 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
     with one: nothing in it is clear, a relaxed dead end).  The most probable pair gets the
     whole budget; the next ones an eighth of it each (at least 1000 expansions), or, once a
     pair was planned for, ten times its expansions; all of them together at most twice the
-    budget.
+    budget.  With Fast Downward's search (``classical_engine="fd"``) the budget is
+    ``fd_seconds`` per most probable pair, an eighth of it for each next one.
 
     A pair proved unreachable (a relaxed dead end, an exhausted space) is passed over as a
     pair; one whose search ran out of budget without a proof (``goal_cuts``) is taken to
@@ -306,16 +337,21 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
     above what a valid pair of the benchmarks needs, and the next most probable pairs of a
     wrong goal differ from it in the state alone: with pair cuts only, a goal read with a
     cycle took all 32 readings (stacking at σ = 3: 11 % of the decoded goals)."""
-    tried = spent = 0
+    tried = 0
+    spent = 0.0  # in budgets: expansions over plan_expansions, or FD's seconds over fd_seconds
     share = max(1000, options.plan_expansions // 8)
     budget = options
     for reading in decoder.readings():
-        if tried >= options.readings or spent >= 2 * options.plan_expansions:
+        if tried >= options.readings or spent >= 2.0:
             break
         tried += 1
         goal_pos, goal_neg = goal_literals(task, goal, reading.goal)
+        clock = time.monotonic()
         result = _classical_plan(_classical(task, reading.state, goal_pos, goal_neg), budget, limits, None)
-        spent += result.expanded
+        if options.classical_engine == "fd":
+            spent += (time.monotonic() - clock) / options.fd_seconds
+        else:
+            spent += result.expanded / options.plan_expansions
         if progress is not None:
             found = "no plan" if result.plan is None else f"a plan of {len(result.plan)} steps"
             progress(
@@ -327,7 +363,7 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
             share = min(share, max(1000, 10 * result.expanded))
         elif result.status is Status.UNSOLVED and options.goal_cuts:
             decoder.exclude_goal(reading)
-        budget = dataclasses.replace(options, plan_expansions=share)
+        budget = dataclasses.replace(options, plan_expansions=share, fd_seconds=options.fd_seconds / 8)
     yield tried, None, None
 
 

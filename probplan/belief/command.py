@@ -353,13 +353,8 @@ def _belief_report(
     import numpy as np
 
     goal = belief.goal
-    p = belief.initial
-    applicability = []
-    for action in plan or ():
-        app = float(model.applicability(p)[action]) if action >= 0 else 0.0
-        applicability.append(app)
-        if action >= 0:
-            p = model.attempt(p, action, app)
+    applicability, beliefs = model.trajectory(belief.initial, plan or ())
+    p = beliefs[-1] if beliefs else belief.initial
     marginals = goal.marginals(p)
     violated = goal.violated(marginals, tolerance)
     return {

@@ -49,14 +49,12 @@ def run(args: argparse.Namespace) -> int:
     actions = [_resolve(step, domain, problem, index) for step in steps]
 
     atoms = belief.task.atoms
-    p = belief.initial
-    initial = _listing(atoms, p)
-    trace = []
-    for step, action in zip(steps, actions, strict=True):
-        app = float(model.applicability(p)[action]) if action is not None else 0.0
-        if action is not None:
-            p = model.attempt(p, action, app)
-        trace.append({"action": str(step).lower(), "applicability": app, "belief": _listing(atoms, p)})
+    initial = _listing(atoms, belief.initial)
+    applicabilities, beliefs = model.trajectory(belief.initial, actions)
+    trace = [
+        {"action": str(step).lower(), "applicability": app, "belief": _listing(atoms, p)}
+        for step, app, p in zip(steps, applicabilities, beliefs, strict=True)
+    ]
 
     if args.json:
         print(json.dumps({"initial": initial, "steps": trace}))

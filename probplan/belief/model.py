@@ -129,6 +129,23 @@ class BeliefModel:
             app = float(self.applicability(p)[action])
         return self.attempt_many(p, np.array([action]), np.array([app]))[0]
 
+    def trajectory(
+        self, p: np.ndarray, actions: Sequence[int | None]
+    ) -> tuple[list[float], list[np.ndarray]]:
+        """Attempt the actions in turn from ``p``: each one's applicability and the belief
+        after it.  ``None`` (or a negative index) stands for a step that is not in the task,
+        which can never apply: applicability 0, the belief unchanged."""
+        applicabilities, beliefs = [], []
+        for action in actions:
+            if action is None or action < 0:
+                app = 0.0
+            else:
+                app = float(self.applicability(p)[action])
+                p = self.attempt(p, action, app)
+            applicabilities.append(app)
+            beliefs.append(p)
+        return applicabilities, beliefs
+
     def attempt_many(self, p: np.ndarray, actions: np.ndarray, app: np.ndarray) -> np.ndarray:
         """One successor belief per action (rows), given the actions' applicabilities."""
         successors = np.tile(p, (len(actions), 1))

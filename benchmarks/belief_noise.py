@@ -5,6 +5,7 @@ the simulator, on symbolic states with simulated perception noise.
                                       [--domains stacking sorting] [--jobs 1]
                                       [--out benchmarks/results/belief-noise]
     python benchmarks/belief_noise.py ... --cp-option patience=200 --method-suffix @p200
+    python benchmarks/belief_noise.py --first 100 --tasks 100 ... (tasks 100-199, to extend a run)
     python benchmarks/belief_noise.py --summarize A.csv [B.csv ...] [--methods ...] --out PREFIX
 
 The true state is a set of atoms.  Every iteration the method sees a noisy belief,
@@ -492,7 +493,10 @@ def _work(job: tuple[str, str, int, str]) -> list[Episode]:
 
 def run(args: argparse.Namespace, methods: list[str]) -> list[Episode]:
     jobs = [
-        (d, c, k, args.method_suffix) for d in args.domains for c in args.cells for k in range(args.tasks)
+        (d, c, k, args.method_suffix)
+        for d in args.domains
+        for c in args.cells
+        for k in range(args.first, args.first + args.tasks)
     ]
     out = Path(args.out + ".csv")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -502,13 +506,13 @@ def run(args: argparse.Namespace, methods: list[str]) -> list[Episode]:
         writer = csv.writer(handle)
         writer.writerow([f.name for f in dataclasses.fields(Episode)])
         if args.jobs <= 1:
-            _setup(args.domains, args.tasks, methods)
+            _setup(args.domains, args.first + args.tasks, methods)
             results: Iterable[list[Episode]] = map(_work, jobs)
         else:
             import multiprocessing
 
             pool = multiprocessing.get_context("fork").Pool(
-                args.jobs, _setup, (args.domains, args.tasks, methods)
+                args.jobs, _setup, (args.domains, args.first + args.tasks, methods)
             )
             results = pool.imap(_work, jobs, chunksize=1)
         for done, batch in enumerate(results, 1):
@@ -638,6 +642,9 @@ def _cell_table(runs: dict[str, dict[int, Episode]], methods: list[str], referen
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--tasks", type=int, default=200)
+    parser.add_argument(
+        "--first", type=int, default=0, help="the first task (to extend a run: --summarize both CSVs)"
+    )
     parser.add_argument("--cells", nargs="+", default=list(CELLS), choices=list(CELLS))
     parser.add_argument(
         "--methods", nargs="+", default=None, help="default: every available method but the API's cp and sp"

@@ -23,8 +23,10 @@ would be wrong or need a disjunction:
   one the groups were found for, as the belief planner makes): the invariant then says
   nothing about the states searched;
 - an operator adds two atoms of the group at once (it is then inapplicable in every
-  reachable state, but the encoding cannot say so): the group falls back to binary
-  variables and the encoding starts over.
+  reachable state, but the encoding cannot say so), or deletes one unconditionally that
+  its precondition does not name (the delete needs the atom as an effect condition, see
+  below, and a STRIPS operator would become a conditional one, which LM-cut and h^max
+  refuse): the group falls back to binary variables and the encoding starts over.
 
 Effects.  The Task's semantics are "delete first, then add" (an atom both added and
 deleted ends up true) and conditions are read in the state before the action.  FD applies
@@ -140,13 +142,6 @@ def fd_atom_name(text: str) -> str:
     return f"{parts[0]}({', '.join(parts[1:])})" if parts else text
 
 
-class _Broken(Exception):
-    """A multi-valued variable that cannot express an operator: its atoms go binary."""
-
-    def __init__(self, var: int) -> None:
-        self.var = var
-
-
 def encode(task: Task) -> SASTask:
     """The SAS+ task of ``task``: same states (up to the encoding), same plans, same costs."""
     if task.has_costs:
@@ -156,11 +151,12 @@ def encode(task: Task) -> SASTask:
                     f"action {action.name} costs {action.cost}; Fast Downward reads costs up to {MAX_COST}"
                 )
     excluded: set[int] = set()  # indices into task.mutex_groups that go binary
-    while True:
-        try:
-            return _Encoder(task, excluded).encode()
-        except _Broken as broken:
-            excluded.add(broken.var)
+    while True:  # the groups freed may break others when their atoms join them: rarely twice
+        encoder = _Encoder(task, excluded)
+        encoded = encoder.encode()
+        if encoded is not None:
+            return encoded
+        excluded |= encoder.broken
 
 
 def _negated_atoms(task: Task) -> set[int]:
@@ -221,6 +217,7 @@ class _Encoder:
                 self.false[var] = 1
                 self.size.append(1)
         self.needs_none: set[int] = set()  # multi-valued variables that take "none of those"
+        self.broken: set[int] = set()  # mutex groups (indices) that cannot be variables
 
     def none(self, var: int) -> int:
         """The value that says no atom of the variable is true (a binary's false)."""
@@ -241,9 +238,12 @@ class _Encoder:
                 return None
         return out
 
-    def encode(self) -> SASTask:
+    def encode(self) -> SASTask | None:
+        """The SAS+ task, or None if some groups broke (in :attr:`broken`)."""
         task = self.task
         operators = [op for op in map(self.operator, range(len(task.actions))) if op is not None]
+        if self.broken:
+            return None
         rules = [r for r in (self.rule(ax) for ax in task.axioms) if r is not None]
         init = [1 if v in self.false else self.size[v] for v in range(len(self.size))]
         for atom in task.init:
@@ -314,7 +314,7 @@ class _Encoder:
         for atom in action.add:
             var, value = self.fact[atom]
             if set_by_add.setdefault(var, value) != value:
-                raise _Broken(self.group_of_var[var])
+                self.broken.add(self.group_of_var[var])
         deletes: list[Effect] = []
         adds: list[Effect] = [Effect((), var, pre.get(var, -1), value) for var, value in set_by_add.items()]
         effects = [((), (), action.add, action.delete)]
@@ -330,6 +330,8 @@ class _Encoder:
                     continue  # overwritten by an add, or deletes an atom that is false
                 guard = dict(cond)
                 if var not in self.false and var not in pre:  # only if this atom was the true one
+                    if k == 0:  # the guard would make a STRIPS operator conditional
+                        self.broken.add(self.group_of_var[var])
                     if guard.setdefault(var, value) != value:
                         continue
                 deletes.append(Effect(tuple(sorted(guard.items())), var, pre.get(var, -1), self.none(var)))
@@ -339,7 +341,7 @@ class _Encoder:
                 var, value = self.fact[atom]
                 if var in set_by_add:
                     if set_by_add[var] != value:
-                        raise _Broken(self.group_of_var[var])
+                        self.broken.add(self.group_of_var[var])
                     continue
                 adds.append(Effect(tuple(sorted(cond.items())), var, pre.get(var, -1), value))
         deleted_vars = {e.var for e in deletes}

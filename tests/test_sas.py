@@ -83,7 +83,8 @@ def test_random_tasks_agree_in_every_reachable_state(task: Task) -> None:
 @given(tasks_with_groups(negative=False, conditional=False, axioms=False))
 def test_groups_become_multi_valued_variables(task: Task) -> None:
     """Atoms share a variable only within a mutex group, and without negative literals a
-    group that no action adds two atoms of gives a variable of two or more atoms."""
+    group that no action adds two atoms of, nor deletes one without requiring it, gives a
+    variable of two or more atoms."""
     sas_task, fd = encoded(task)
     for state in transitions(task):
         check_state(task, fd, state)
@@ -92,7 +93,13 @@ def test_groups_become_multi_valued_variables(task: Task) -> None:
         members.setdefault(var, []).append(atom)
     for atoms in members.values():
         assert len(atoms) == 1 or any(set(atoms) <= set(g) for g in task.mutex_groups)
-    usable = [g for g in task.mutex_groups if all(len(set(a.add) & set(g)) < 2 for a in task.actions)]
+    usable = [
+        g
+        for g in task.mutex_groups
+        if all(
+            len(set(a.add) & set(g)) < 2 and set(a.delete) & set(g) <= set(a.pre_pos) for a in task.actions
+        )
+    ]
     if usable:
         assert any(len(atoms) > 1 for atoms in members.values())
 

@@ -60,6 +60,13 @@ def calibrated_problem(rng: np.random.Generator, count: int):
     return problem, start, target
 
 
+def _needs_fd() -> None:
+    try:
+        find_downward()
+    except UnsupportedFeature:
+        pytest.skip("Fast Downward is not installed (the [fd] extra)")
+
+
 def reaches(problem, plan, start: set[str], target: set[str]) -> bool:
     task = problem.task
     index = task.atom_index
@@ -80,13 +87,27 @@ def test_the_default_reaches_the_true_target_of_calibrated_beliefs(seed):
 
 @pytest.mark.parametrize("method", ["mpv", "robust"])
 def test_fast_downwards_search_plans_the_decoded_pairs(method):
-    try:
-        find_downward()
-    except UnsupportedFeature:
-        pytest.skip("Fast Downward is not installed (the [fd] extra)")
+    _needs_fd()
     problem, start, target = calibrated_problem(np.random.default_rng(11), 6)
     answer = api.plan_belief(problem, method, samples=8, classical_engine="fd")
     assert answer.status == "solved" and reaches(problem, answer.actions, start, target)
+
+
+@pytest.mark.parametrize("method", ["mpv", "sp"])
+def test_the_command_line_plans_a_belief_with_fast_downward(capsys, method):
+    _needs_fd()
+    figure = BLOCKS / "figure3a-missing-on-h-g.json"
+    code, ours, _ = solve(capsys, BLOCKS, figure, "--method", method)
+    code_fd, theirs, _ = solve(capsys, BLOCKS, figure, "--method", method, "--engine", "fd")
+    assert code == code_fd and theirs["status"] == ours["status"] and theirs["belief"]["method"] == method
+    if method == "mpv":  # the same decoded pair, reached by either search
+        assert theirs["belief"]["reading"] == ours["belief"]["reading"] and "(stack h g)" in theirs["plan"]
+
+
+def test_cp_is_no_classical_search_for_fast_downward(capsys):
+    code = main(["solve", str(BLOCKS / "domain.pddl"), str(BLOCKS / "stack-3.json"), "--method", "cp",
+                 "--engine", "fd"])  # fmt: skip
+    assert code == EXIT_INPUT_ERROR and "--engine fd is a classical search" in capsys.readouterr().err
 
 
 def test_an_unknown_classical_engine_is_refused():

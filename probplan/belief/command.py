@@ -199,6 +199,11 @@ def _method_options(args: argparse.Namespace, method: str) -> MethodOptions:
     from probplan.search import DEFAULT_SEARCH, SEARCHES
 
     if method == "cp":
+        if args.engine == "fd":
+            raise InputError(
+                "--engine fd is a classical search: it plans for --method mpv, robust and sp "
+                "(cp searches on beliefs)"
+            )
         return MethodOptions(belief_search=_options(args), samples=args.samples)
     if args.search is not None and args.search not in SEARCHES:
         raise InputError(
@@ -210,6 +215,10 @@ def _method_options(args: argparse.Namespace, method: str) -> MethodOptions:
         readings=args.readings,
         candidates=args.candidates,
         samples=args.samples,
+        classical_engine=args.engine,
+        fd_config=args.fd_config,
+        fd_search=args.fd_search,
+        fd_path=args.fd_path,
     )
 
 
@@ -291,7 +300,7 @@ def _run_discretized(args, threshold, domain, problem, belief, model, options, l
     import numpy as np
 
     from probplan.belief.decode import broken_groups
-    from probplan.belief.methods import describe_broken
+    from probplan.belief.methods import describe_broken, fd_search
     from probplan.ground import ground
     from probplan.search import DEFAULT_SEARCH, DEFAULT_WEIGHT
     from probplan.search import plan as classical_plan
@@ -299,14 +308,17 @@ def _run_discretized(args, threshold, domain, problem, belief, model, options, l
     with times.stage("ground"):
         task = ground(domain, problem.classical(threshold))
     with times.stage("search"):
-        result = classical_plan(
-            task,
-            args.search or DEFAULT_SEARCH,
-            args.heuristic,
-            limits,
-            weight=DEFAULT_WEIGHT if args.weight is None else args.weight,
-            preferred=args.preferred,
-        )
+        if options.classical_engine == "fd":
+            result = fd_search(task, options, limits)
+        else:
+            result = classical_plan(
+                task,
+                args.search or DEFAULT_SEARCH,
+                args.heuristic,
+                limits,
+                weight=DEFAULT_WEIGHT if args.weight is None else args.weight,
+                preferred=args.preferred,
+            )
     plan = None
     if result.plan is not None:  # the same actions in the belief task (absent: never applicable)
         index = {a.name: i for i, a in enumerate(belief.task.actions)}

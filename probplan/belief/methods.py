@@ -52,6 +52,8 @@ class MethodOptions:
     plan_expansions: int = 20000  # per classical plan: beyond it, that pair counts as unreachable
     classical_engine: str = "probplan"  # or "fd": Fast Downward's search (probplan.engines.fd)
     fd_config: str | None = None  # fd: a named configuration (None: the engine's default)
+    fd_search: str | None = None  # fd: a raw search string instead
+    fd_path: str | None = None  # fd: the 'downward' binary (None: the extra's, or PATH's)
     fd_seconds: float = 60.0  # fd: per most probable pair (the next ones an eighth each)
     readings: int = 32  # mpv and robust: most probable pairs tried before giving up
     candidates: int = 4  # robust: reachable pairs planned for and compared
@@ -289,7 +291,7 @@ def _classical(
 
 def _classical_plan(problem: _Classical, options: MethodOptions, limits: Limits, progress):
     if options.classical_engine == "fd":
-        result = _fd_plan(problem, options, limits, progress)
+        result = fd_search(problem.task, options, limits, options.fd_seconds)
     else:
         from probplan.search import plan as classical_plan
 
@@ -302,18 +304,16 @@ def _classical_plan(problem: _Classical, options: MethodOptions, limits: Limits,
     return dataclasses.replace(result, plan=tuple(problem.actions[i] for i in result.plan))
 
 
-def _fd_plan(problem: _Classical, options: MethodOptions, limits: Limits, progress):
-    """Fast Downward's search on the decoded pair, within ``options.fd_seconds`` (its budget
-    is time: FD counts no expansions for us); out of that budget is "unsolved", as a
-    spent expansion budget is, and only the caller's own time limit is a timeout."""
+def fd_search(task: Task, options: MethodOptions, limits: Limits, seconds: float | None = None):
+    """Fast Downward's search (options.fd_*) on a classical task, within ``seconds`` if
+    given (its budget is time: FD counts no expansions for us); out of that budget is
+    "unsolved", as a spent expansion budget is, and only ``limits`` make a timeout."""
     from probplan.engines import fd
 
-    now = time.monotonic()
-    deadline = now + options.fd_seconds
-    own = limits.deadline is None or deadline < limits.deadline
-    budget = Limits(deadline if own else limits.deadline)
+    own = seconds is not None and (limits.deadline is None or time.monotonic() + seconds < limits.deadline)
+    budget = Limits(time.monotonic() + seconds) if own else Limits(limits.deadline)
     config = options.fd_config or fd.DEFAULT_CONFIG
-    result = fd.plan(problem.task, config, limits=budget, log=None)
+    result = fd.plan(task, config, search=options.fd_search, limits=budget, downward=options.fd_path)
     if result.status is Status.TIMEOUT and own:
         return dataclasses.replace(result, status=Status.UNSOLVED)
     return result

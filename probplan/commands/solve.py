@@ -149,8 +149,6 @@ def _check_engine_options(args: argparse.Namespace) -> None:
         raise InputError(f"{' and '.join(given)} {verb} to --engine {owner} only")
     if args.engine == "fd" and args.fd_config and args.fd_search:
         raise InputError("--fd-config and --fd-search name the search twice; give one")
-    if args.engine == "fd" and args.problem.lower().endswith(".json"):
-        raise InputError("--engine fd plans for PDDL problems; a .json problem goes to the belief planner")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -11,6 +11,7 @@ exactly the true target.  Issue 12's figure: 100 % of ≥ 100 8-block problems, 
 
     python benchmarks/belief_calibrated.py --blocks 8 --count 100
     python benchmarks/belief_calibrated.py --blocks 64 --count 10 --timeout 60
+    python benchmarks/belief_calibrated.py --blocks 64 --count 10 --timeout 60 --engine fd
     python benchmarks/belief_calibrated.py --blocks 64 --count 10 --max-height 4
 """
 
@@ -110,6 +111,7 @@ def main() -> None:
     parser.add_argument("--max-height", type=int, help="towers at most this high (default: any height)")
     parser.add_argument("--timeout", type=float, default=600, help="seconds per probplan process")
     parser.add_argument("--method", default=None, help="--method for probplan solve (default: its default)")
+    parser.add_argument("--engine", default=None, help="--engine for probplan solve (fd: FD's search)")
     parser.add_argument("--probplan", default=str(Path(sys.executable).with_name("probplan")))
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -122,6 +124,8 @@ def main() -> None:
             command = [args.probplan, "solve", str(DOMAIN), str(path), "--json"]
             if args.method:
                 command += ["--method", args.method]
+            if args.engine:
+                command += ["--engine", args.engine]
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             clock = time.perf_counter()
             command += ["--time-limit", str(args.timeout)]
@@ -139,7 +143,8 @@ def main() -> None:
             print(f"{k:3d} exit {done.returncode} {answer['status']:9s} steps {len(plan):3d} "
                   f"reached {ok!s:5s} wall {wall:6.2f} s cpu {cpu:6.2f} s", flush=True)  # fmt: skip
     print(
-        f"; {args.blocks} blocks, method {args.method or 'default'}: reached the true target in "
+        f"; {args.blocks} blocks, method {args.method or 'default'}, engine {args.engine or 'default'}: "
+        "reached the true target in "
         f"{reached}/{args.count}; wall s median {statistics.median(walls):.2f}, max {max(walls):.2f}; "
         f"cpu s median {statistics.median(cpus):.2f}, max {max(cpus):.2f}; plan length median "
         f"{statistics.median(lengths)}"

@@ -15,6 +15,7 @@ wall time.  FD's exit codes are probplan's (docs/cli.md), so they map one to one
 
 from __future__ import annotations
 
+import ctypes
 import importlib.util
 import math
 import os
@@ -39,6 +40,7 @@ from probplan.timing import StageTimes
 __all__ = ["CONFIGS", "DEFAULT_CONFIG", "EXTRA", "find_downward", "plan", "search_string"]
 
 _WHEEL_BINARY = ("downward", "builds", "release", "bin", "downward")
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 _WATCHDOG_GRACE = 2.0  # wall seconds past the CPU limit before the process is killed
 _STATS = {
     "expanded": re.compile(r"\] Expanded (\d+) state"),
@@ -159,6 +161,7 @@ def _run(
     remaining = None if limits.deadline is None else max(limits.deadline - time.monotonic(), 0.001)
 
     def set_limits() -> None:  # in the child, before exec: FD's driver does the same
+        _die_with_parent()
         if remaining is not None:
             cpu = max(1, math.ceil(remaining))
             _, hard = resource.getrlimit(resource.RLIMIT_CPU)
@@ -217,6 +220,16 @@ def _run(
     if killed.is_set() or code in (-signal.SIGKILL, -signal.SIGXCPU):
         code = 23 if remaining is not None else code
     return code, stats, " | ".join(tail)
+
+
+def _die_with_parent() -> None:
+    """Have Linux kill the search when probplan dies (a killed test run, a killed shell):
+    otherwise an A* search goes on filling memory for as long as its limits allow."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # not Linux: the limits still end it
+        pass
 
 
 def _read_plan(path: Path) -> list[str] | None:

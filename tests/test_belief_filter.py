@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_belief_oracle import beliefs, states, tasks
 
-from probplan.belief.filter import BeliefFilter, fuse, predict
+from probplan.belief.filter import BeliefFilter, executed, fuse, predict
 from probplan.belief.model import compile_model
 from probplan.task import Task
 
@@ -52,6 +52,33 @@ def test_the_prediction_is_the_enumerated_outcome_of_the_plan(case):
     task, p, plan = case
     predicted = predict(compile_model(task), p, plan)
     assert np.abs(predicted - executed_marginals(task, p, plan)).max() <= EXACT
+
+
+def known_marginals(task: Task, p: np.ndarray, prefix: tuple[int, ...], rejected: int | None):
+    """P(atom after the prefix | the prefix applied, then ``rejected`` refused), enumerated."""
+    marginals, total = np.zeros(task.num_basic), 0.0
+    for state, weight in states(p):
+        for index in prefix:
+            if not task.applicable(state, task.actions[index]):
+                break
+            state = task.successor(state, task.actions[index])
+        else:
+            if rejected is None or not task.applicable(state, task.actions[rejected]):
+                total += weight
+                for atom in state:
+                    marginals[atom] += weight
+    return marginals / total if total > 0 else None
+
+
+@settings(max_examples=150, deadline=None)
+@given(task_belief_plan(conditional=False), st.data())
+def test_a_reported_rejection_conditions_the_belief_exactly(case, data):
+    task, p, plan = case
+    rejected = data.draw(st.none() | st.integers(0, len(task.actions) - 1))
+    expected = known_marginals(task, p, plan, rejected)
+    if expected is None:  # the belief holds what the executor reports impossible
+        return
+    assert np.abs(executed(compile_model(task), p, plan, rejected) - expected).max() <= 1e-9
 
 
 @settings(max_examples=100, deadline=None)
@@ -108,12 +135,13 @@ def test_repeated_looks_at_an_unchanged_state_sharpen_the_posterior():
 def test_drift_bounds_a_prediction_and_attempted_needs_a_look():
     task = Task("t", "d", ("(p0)",), 1, frozenset(), (), (), ())
     tracker = BeliefFilter(compile_model(task), drift=0.01)
-    try:
-        tracker.attempted(())
-    except ValueError as error:
-        assert "observe" in str(error)
-    else:
-        raise AssertionError("attempted() before a look must fail")
+    for before_a_look in (tracker.attempted, tracker.executed):
+        try:
+            before_a_look(())
+        except ValueError as error:
+            assert "observe" in str(error)
+        else:
+            raise AssertionError("a plan before the first look must fail")
     tracker.observe(np.array([1.0]))
     tracker.attempted(())
     assert abs(tracker.prior[0] - 0.99) < 1e-9

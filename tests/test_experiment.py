@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from probplan.cli import main
+from probplan.experiment.methods import METHODS
 from probplan.experiment.rectify import sorting_rectifier, stacking_rectifier
 from probplan.experiment.store import COLUMNS
 from probplan.experiment.summary import summarise, wilson
@@ -44,7 +45,7 @@ def test_the_closed_loop_runs_every_method_and_writes_every_column(sorting_run: 
     columns, rows = read(sorting_run / "episodes-sorting.csv")
     assert tuple(columns) == COLUMNS
     methods = {r["method"] for r in rows}
-    assert methods == {"cp", "cp-whole", "sp", "sp-heuristics", "mpv", "robust", "policy", "oracle"}
+    assert methods == set(METHODS)
     assert len(rows) == len(methods) * 2
     for row in rows:
         assert row["stop"] in ("done", "no-plan", "iterations", "budget")

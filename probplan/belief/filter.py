@@ -92,8 +92,9 @@ def _failed(model: BeliefModel, belief: np.ndarray, action: int, applicable: flo
 
 
 class BeliefFilter:
-    """The posterior over the state in a closed loop: ``observe`` each new look, tell it
-    the plan that was then ``attempted``."""
+    """The posterior over the state in a closed loop: ``observe`` each new look, then tell
+    it the plan that was ``attempted`` (or, from an executor that reports where it
+    stopped, what was ``executed``)."""
 
     def __init__(self, model: BeliefModel, *, drift: float = DRIFT, stop_on_rejection: bool = True) -> None:
         if not 0.0 <= drift < 0.5:
@@ -111,8 +112,39 @@ class BeliefFilter:
         return posterior
 
     def attempted(self, plan: Sequence[int]) -> None:
-        """The executor attempted ``plan`` (action indices) since the last look."""
-        if self.prior is None:
-            raise ValueError("attempted() before the first observe(): nothing to push through the plan")
-        predicted = predict(self.model, self.prior, plan, stop_on_rejection=self.stop_on_rejection)
+        """The executor attempted ``plan`` (action indices) since the last look; how far
+        it got is not known."""
+        predicted = predict(self.model, self._posterior(), plan, stop_on_rejection=self.stop_on_rejection)
         self.prior = self.drift + (1.0 - 2.0 * self.drift) * predicted
+
+    def executed(self, prefix: Sequence[int], rejected: int | None = None) -> None:
+        """The executor applied ``prefix`` (action indices), then rejected ``rejected`` (if
+        not None) since the last look: an executor that reports rejections (the
+        simulator's) says how far the plan got."""
+        self.prior = self.drift + (1.0 - 2.0 * self.drift) * executed(
+            self.model, self._posterior(), prefix, rejected
+        )
+
+    def _posterior(self) -> np.ndarray:
+        if self.prior is None:
+            raise ValueError("a plan before the first observe(): there is no belief to push through it")
+        return self.prior
+
+
+def executed(
+    model: BeliefModel, belief: np.ndarray, prefix: Sequence[int], rejected: int | None = None
+) -> np.ndarray:
+    """The belief after ``prefix`` was applied and then ``rejected`` refused: conditioned on
+    every step of the prefix having been applicable and on the rejected action's
+    precondition failing (exact marginals for actions without conditional effects).  A
+    rejection the belief held impossible (applicability 1) leaves the belief as the prefix
+    made it: the look that follows will say more."""
+    belief = np.asarray(belief, dtype=np.float64)
+    for action in prefix:
+        belief = _applied(model, belief, int(action))
+    if rejected is None:
+        return belief
+    applicable = float(model.applicability(belief)[int(rejected)])
+    if applicable >= 1.0:
+        return belief
+    return _failed(model, belief, int(rejected), applicable) / (1.0 - applicable)

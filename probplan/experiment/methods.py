@@ -11,6 +11,8 @@ made per episode from the test task's demonstration:
   (rectify.py);
 - ``mpv``, ``robust``: the belief methods that decode the most probable valid state and
   goal of the SGN's readings, then plan classically (docs/belief.md);
+- ``mpv-filter``: mpv on the posterior of the belief filter, which fuses every reading
+  of the episode with what the scene reports of the plans executed in between;
 - ``policy``: the demonstration-conditioned policy network (grounding/policy.py), one action per
   decision;
 - ``oracle``: the classical planner on the ground-truth atoms of the scene and of the
@@ -42,7 +44,7 @@ if TYPE_CHECKING:
     from probplan_grounding.policy import DemonstrationPolicy
     from probplan_sim.dataset import Demonstration
 
-METHODS = ("cp", "cp-whole", "sp", "sp-heuristics", "mpv", "robust", "policy", "oracle")
+METHODS = ("cp", "cp-whole", "sp", "sp-heuristics", "mpv", "robust", "mpv-filter", "policy", "oracle")
 LEARNED = tuple(m for m in METHODS if m != "oracle")
 LABELS = {
     "cp": "CP (continuous planner)",
@@ -51,6 +53,7 @@ LABELS = {
     "sp-heuristics": "SP + manual heuristics",
     "mpv": "MPV (most probable valid state, classical plan)",
     "robust": "robust (most successful of the MPV plans)",
+    "mpv-filter": "MPV on the belief filter's posterior of every reading",
     "policy": "policy baseline (demo-conditioned net)",
     "oracle": "oracle (ground-truth symbols)",
 }
@@ -93,6 +96,41 @@ class PlanningController:
 
     def decide(self, observation: Observation) -> PlanOutcome:
         return self.planner(self.vocabulary, self.read(observation), self.goal, self.settings)
+
+
+@dataclass(eq=False)
+class FilteringController:
+    """mpv on the belief filter's posterior (probplan.belief.filter) of every reading of
+    the episode instead of the last reading alone.  The scene reports the action it
+    rejected (``Observation.failed``), so the filter knows how far each plan got: the
+    prefix before the rejection was applied, the rejected action's precondition failed."""
+
+    vocabulary: VocabularyTask
+    planner: Planner
+    read: Callable[[Observation], np.ndarray]
+    goal: np.ndarray
+    settings: PlannerSettings
+    per_step: bool = False
+    last: tuple[str, ...] = ()  # the plan decided last, as action names
+
+    def __post_init__(self) -> None:
+        from probplan.belief.filter import BeliefFilter
+
+        self.tracker = BeliefFilter(self.vocabulary.model)
+        self.index = {a.name: i for i, a in enumerate(self.vocabulary.task.actions)}
+
+    def decide(self, observation: Observation) -> PlanOutcome:
+        reading = np.asarray(self.read(observation), dtype=np.float64)
+        if self.last:
+            stopped = observation.failed[-1] if observation.failed else None
+            end = self.last.index(stopped) if stopped in self.last else len(self.last)
+            rejected = None if stopped is None else self.index[stopped]
+            self.tracker.executed([self.index[a] for a in self.last[:end]], rejected)
+        current = reading.copy()
+        current[self.vocabulary.columns] = self.tracker.observe(self.vocabulary.belief(reading))
+        outcome = self.planner(self.vocabulary, current, self.goal, self.settings)
+        self.last = outcome.actions or ()
+        return outcome
 
 
 @dataclass(frozen=True)
@@ -145,6 +183,8 @@ def controller(
         return PlanningController(vocabulary, symbolic_plan, sgn, goal("final"), settings)
     if method in ("mpv", "robust"):
         return PlanningController(vocabulary, decoded_plan(method), sgn, goal("final"), settings)
+    if method == "mpv-filter":
+        return FilteringController(vocabulary, decoded_plan("mpv"), sgn, goal("final"), settings)
     if method == "sp-heuristics":
         rectify = RECTIFIERS[vocabulary.task.domain_name](vocabulary.vocabulary)
         return PlanningController(

@@ -123,6 +123,7 @@ def plot(tables: Sequence[tuple[str, Sequence[Row]]], title: str, path: str | Pa
         "tab:green",
         "tab:cyan",
         "tab:brown",
+        "tab:olive",
         "tab:purple",
         "black",
     )

@@ -117,7 +117,7 @@ def warn_requirements(
     warn: Callable[[str], None] | None, domain: ast.Domain, problem: ast.Problem | None = None
 ) -> None:
     """Pass the domain's warnings to ``warn``; they are worked out only if someone listens."""
-    from probplan.pddl.check import requirement_warnings
+    from probplan.pddl.requirements import requirement_warnings
 
     for warning in requirement_warnings(domain, problem) if warn else ():
         warn(str(warning))

@@ -31,7 +31,7 @@ from dataclasses import dataclass, replace
 
 from hypothesis import strategies as st
 
-from probplan.pddl.check import required_flags
+from probplan.pddl.requirements import required_flags
 from probplan.pddl.syntax import (
     EQUALITY,
     OBJECT_TYPE,

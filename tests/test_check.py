@@ -20,14 +20,10 @@ from pddl_strategies import tasks
 from test_parse_errors import BadCase, cases, check_reported
 
 from probplan.errors import InputError, SourceLocation
-from probplan.pddl.check import (
-    check_domain,
-    check_problem,
-    required_flags,
-    requirement_warnings,
-)
+from probplan.pddl.check import check_domain, check_problem
 from probplan.pddl.formatter import format_domain, format_problem
 from probplan.pddl.parser import load_domain, load_problem, parse_domain, parse_problem
+from probplan.pddl.requirements import required_flags, requirement_warnings
 from probplan.pddl.syntax import (
     EQUALITY,
     AddEffect,

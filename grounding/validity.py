@@ -3,7 +3,7 @@
 A thresholded SGN output can hold ``(on a b)`` and ``(clear b)`` together, which no state of
 the blocks world does (paper, section IV-C).  Deciding validity exactly is a satisfiability
 problem; the domain-independent check here uses the mutex invariants the grounder already
-synthesises from the domain's actions (probplan/invariants.py): groups of atoms of which at
+synthesises from the domain's actions (probplan/ground/invariants.py): groups of atoms of which at
 most one can be true in any reachable state, such as ``{clear(y), on(*, y), holding(y)}``.
 A state with two true atoms of one group is invalid.  For the blocks world the groups are
 exactly the paper's three manual rules (nothing on a block that is clear, a block on one
@@ -29,8 +29,8 @@ class MutexCheck:
     @classmethod
     def of(cls, signature: Signature, reachable: frozenset[str]) -> MutexCheck:
         """The groups of the domain's invariants that hold in ``reachable`` (a real state)."""
-        from probplan import normalize as nz
-        from probplan.invariants import find_invariants, mutex_keys
+        from probplan.ground import normalize as nz
+        from probplan.ground.invariants import find_invariants, mutex_keys
         from probplan_sim.symbolic import load_domain, problem, split_atom
 
         domain = load_domain(signature.domain)

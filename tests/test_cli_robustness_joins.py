@@ -2,7 +2,7 @@
 
 The grounder compiles each rule's join into nested loops, and CPython compiles at most 20
 nested blocks in a function; IPC domains have actions with longer preconditions than that
-(probplan/reachability.py continues such a join in a helper function).  The expected
+(probplan/ground/reachability.py continues such a join in a helper function).  The expected
 ground actions come from a backtracking search over the initial facts written here, and
 each ground action's precondition is checked by the lifted validator.
 """

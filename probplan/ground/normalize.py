@@ -23,7 +23,7 @@ What stays lifted for the grounder: universal quantifiers (expanded over the obj
 once the schema's variables are bound and static facts are known, which keeps
 ``forall (?p) (imply (boarded ?p) (destin ?p ?f))`` linear rather than exponential) and
 disjunctions (split into ground actions or conditional effects after static
-simplification, see probplan/ground.py).
+simplification, see probplan/ground/pipeline.py).
 """
 
 from __future__ import annotations

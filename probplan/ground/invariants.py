@@ -26,7 +26,7 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from probplan import normalize as nz
+from probplan.ground import normalize as nz
 from probplan.pddl.syntax import EQUALITY
 
 MAX_CANDIDATES = 2000

@@ -1,6 +1,6 @@
 """Relaxed reachability: a fixpoint over possibly-true facts, with compiled joins.
 
-The rules are positive Datalog rules (the relaxed conditions of probplan/normalize.py):
+The rules are positive Datalog rules (the relaxed conditions of probplan/ground/normalize.py):
 ``head(vars) :- atom_1, ..., atom_k, filters``.  Evaluation is fact-at-a-time: every new
 fact, when taken from the queue, is inserted into the indices and then joined, in every
 rule where it can match, with the facts taken before it.  A binding is therefore found
@@ -25,7 +25,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from probplan.normalize import Literal
+from probplan.ground.normalize import Literal
 from probplan.pddl.syntax import EQUALITY
 
 Fact = tuple[str, ...]

@@ -10,7 +10,7 @@ instead (one axiom per disjunct), so nothing is ever compiled away exponentially
 
 Most schemas have a plain conjunction of literals as precondition and unconditional
 effects; for those the instantiation is compiled into one generated function per schema
-(like the joins of probplan/reachability.py), because this is the grounder's hot loop.
+(like the joins of probplan/ground/reachability.py), because this is the grounder's hot loop.
 Atoms are numbered as they are met (:class:`AtomTable`); the final numbering of the task
 is made later, once pruning has decided which atoms remain.
 """
@@ -21,8 +21,8 @@ import itertools
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from probplan import normalize as nz
 from probplan.errors import InputError
+from probplan.ground import normalize as nz
 from probplan.pddl import syntax as ast
 
 AtomKey = tuple[str, tuple[str, ...]]  # (predicate, arguments)

@@ -2,13 +2,13 @@
 
 The stages, in order:
 
-1. normalisation (probplan/normalize.py): lifted schemas and their relaxed conditions;
-2. :func:`_explore` — relaxed reachability (probplan/reachability.py) finds every action,
+1. normalisation (probplan/ground/normalize.py): lifted schemas and their relaxed conditions;
+2. :func:`_explore` — relaxed reachability (probplan/ground/reachability.py) finds every action,
    conditional-effect and axiom instance whose relaxed condition can hold, and with them
    every possibly-true fact; nothing unreachable is ever instantiated;
-3. instantiation (probplan/instantiate.py) — conditions evaluated with static facts
+3. instantiation (probplan/ground/instantiate.py) — conditions evaluated with static facts
    decided, quantifiers expanded, disjunctions split;
-4. mutex pruning (probplan/invariants.py) — actions whose precondition needs two atoms of
+4. mutex pruning (probplan/ground/invariants.py) — actions whose precondition needs two atoms of
    one instance of a lifted invariant can never apply and are dropped;
 5. :func:`_drop_constants` — atoms certainly true initially and never deleted are removed
    from every condition (a fluent predicate's atoms can be constant too);
@@ -30,8 +30,8 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
-from probplan import normalize as nz
-from probplan.instantiate import (
+from probplan.ground import normalize as nz
+from probplan.ground.instantiate import (
     AtomKey,
     AtomTable,
     Clause,
@@ -41,9 +41,9 @@ from probplan.instantiate import (
     Instantiator,
     simplified_action,
 )
-from probplan.invariants import MutexCheck, count_preserving, find_invariants
+from probplan.ground.invariants import MutexCheck, count_preserving, find_invariants
+from probplan.ground.reachability import CompiledRule, Exploration
 from probplan.pddl import syntax as ast
-from probplan.reachability import CompiledRule, Exploration
 from probplan.task import Action, Axiom, ConditionalEffect, InvariantGroup, Task
 
 UNREACHABLE_GOAL: AtomKey = ("false@", ())  # stands for a goal that can never hold

@@ -56,6 +56,7 @@ class ProbabilisticAtom:
 
     @property
     def text(self) -> str:
+        """The atom as the format writes it, ``(on a b)``."""
         return str(self.atom)
 
 
@@ -81,6 +82,7 @@ class ProbabilisticProblem:
         return {c.name: c.types for c in domain.constants} | {o.name: o.types for o in self.objects}
 
     def uncertain(self) -> tuple[ast.Atom, ...]:
+        """The initial atoms whose truth is unknown (0 < p < 1): kept as atoms by grounding."""
         return tuple(a.atom for a in self.init if 0.0 < a.probability < 1.0)
 
     def classical(self, threshold: float | None = None) -> ast.Problem:
@@ -121,12 +123,14 @@ class BeliefProblem:
 
 
 def load_json_problem(path: str | Path, domain: ast.Domain) -> ProbabilisticProblem:
+    """Read and check a JSON problem file against ``domain`` (errors at file:line:column)."""
     from probplan.pddl.parser import read_source
 
     return parse_json_problem(read_source(str(path), "problem"), str(path), domain)
 
 
 def parse_json_problem(text: str, file: str, domain: ast.Domain) -> ProbabilisticProblem:
+    """Check JSON problem text against ``domain``; ``file`` is what errors name."""
     text = text.removeprefix("\ufeff")  # a byte-order mark: editors count no column for it
     try:
         json.loads(text)

@@ -15,6 +15,8 @@ from probplan import errors
 
 
 class Status(str, Enum):
+    """How a planner run ended; the value is the name ``--json`` and the API report."""
+
     SOLVED = "solved"
     CLOSEST = "closest"  # belief planning: a plan to the closest belief, the goal test unmet
     UNSOLVABLE = "unsolvable"  # a complete search exhausted the reachable space
@@ -26,10 +28,12 @@ class Status(str, Enum):
 
     @property
     def exit_code(self) -> int:
+        """The command line's exit code for this status (Fast Downward's)."""
         return _EXIT_CODES[self]
 
     @property
     def has_plan(self) -> bool:
+        """Whether a run that ended so returns a plan (solved, or closest for beliefs)."""
         return self in (Status.SOLVED, Status.CLOSEST)
 
 
@@ -54,15 +58,19 @@ class Limits:
 
     @classmethod
     def from_seconds(cls, seconds: float | None, max_expansions: int | None = None) -> Limits:
+        """Limits with a deadline ``seconds`` from now (None: no time limit)."""
         deadline = None if seconds is None else time.monotonic() + seconds
         return cls(deadline, max_expansions)
 
     def expired(self) -> bool:
+        """Whether the deadline has passed."""
         return self.deadline is not None and time.monotonic() >= self.deadline
 
 
 @dataclass(frozen=True)
 class SearchResult:
+    """A search's raw outcome; :class:`probplan.solution.Plan` is its user-facing form."""
+
     status: Status
     plan: tuple[int, ...] | None = None  # indices into Task.actions
     cost: int | None = None

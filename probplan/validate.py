@@ -80,6 +80,7 @@ class LiftedWorld:
         self._quantifiers: dict[int, tuple[ast.Condition, _Quantifier]] = {}
 
     def members(self, types: Sequence[str]) -> list[str]:
+        """The objects (and constants) of any of ``types``, in declaration order; cached."""
         key = tuple(types)
         result = self._members.get(key)
         if result is None:
@@ -90,6 +91,7 @@ class LiftedWorld:
     # --- conditions ------------------------------------------------------------------
 
     def holds(self, cond: ast.Condition, env: dict[str, str], state: set[GroundAtom]) -> bool:
+        """Whether ``cond`` holds in ``state`` with its free variables bound by ``env``."""
         if isinstance(cond, ast.Atom):
             args = _bind(cond.args, env)
             if cond.predicate == ast.EQUALITY:
@@ -137,6 +139,7 @@ class LiftedWorld:
         return False
 
     def bindings(self, params: Sequence[ast.TypedName], env: dict[str, str]):
+        """Every extension of ``env`` binding ``params`` to objects of their types."""
         for values in itertools.product(*(self.members(p.types) for p in params)):
             inner = dict(env)
             inner.update(zip((p.name for p in params), values))

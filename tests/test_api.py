@@ -131,14 +131,39 @@ def test_version_and_typing_marker():
     assert (Path(probplan.__file__).parent / "py.typed").exists()
 
 
-def test_every_public_name_of_the_api_has_a_docstring():
-    from probplan.task import Action, Axiom, ConditionalEffect, Task
+LIBRARY_MODULES = [
+    "probplan.api",
+    "probplan.solution",
+    "probplan.timing",
+    "probplan.task",
+    "probplan.outcome",
+    "probplan.errors",
+    "probplan.ground",
+    "probplan.validate",
+    "probplan.jsonproblem",
+    "probplan.pddl.plan",
+]
 
-    missing = [name for name in api.__all__ if not getattr(api, name).__doc__]
-    for cls in (Task, Action, ConditionalEffect, Axiom, api.Plan):
-        missing += [
-            f"{cls.__name__}.{name}"
-            for name, member in vars(cls).items()
-            if not name.startswith("_") and callable(getattr(member, "fget", member)) and not member.__doc__
-        ]
-    assert not missing
+
+@pytest.mark.parametrize("name", LIBRARY_MODULES)
+def test_every_public_name_of_the_library_has_a_docstring(name):
+    """Classes, functions, and the methods and properties of the classes."""
+    import importlib
+    import inspect
+
+    module = importlib.import_module(name)
+    public = getattr(module, "__all__", None) or [
+        n for n, v in vars(module).items() if not n.startswith("_") and getattr(v, "__module__", None) == name
+    ]
+    missing = []
+    for attribute in public:
+        value = getattr(module, attribute)
+        if not (inspect.isclass(value) or inspect.isfunction(value)):
+            continue
+        if not value.__doc__:
+            missing.append(attribute)
+        for member_name, member in vars(value).items() if inspect.isclass(value) else ():
+            function = getattr(member, "fget", None) or getattr(member, "__func__", None) or member
+            if not member_name.startswith("_") and callable(function) and not function.__doc__:
+                missing.append(f"{attribute}.{member_name}")
+    assert missing == []

@@ -117,9 +117,11 @@ def warn_requirements(
     warn: Callable[[str], None] | None, domain: ast.Domain, problem: ast.Problem | None = None
 ) -> None:
     """Pass the domain's warnings to ``warn``; they are worked out only if someone listens."""
+    if warn is None:
+        return
     from probplan.pddl.requirements import requirement_warnings
 
-    for warning in requirement_warnings(domain, problem) if warn else ():
+    for warning in requirement_warnings(domain, problem):
         warn(str(warning))
 
 

@@ -25,10 +25,18 @@ GroundAtom = tuple[str, tuple[str, ...]]
 
 
 class PlanStep(Protocol):
-    """One action of a plan (probplan.pddl.plan.PlanStep): name and arguments."""
+    """One action of a plan (probplan.pddl.plan.PlanStep): name and arguments, read only
+    (a frozen dataclass fits; attributes a protocol declares plainly must be settable)."""
 
-    name: str
-    args: tuple[str, ...]
+    @property
+    def name(self) -> str:
+        """The action schema's name."""
+        ...
+
+    @property
+    def args(self) -> tuple[str, ...]:
+        """The objects it is applied to."""
+        ...
 
 
 @dataclass(frozen=True)

@@ -51,3 +51,11 @@ def test_nothing_reads_the_machines_shared_folder():
         text=True,
     ).stdout.splitlines()
     assert [line for line in found if not line.startswith("tests/test_ntp_data.py")] == []
+
+
+def test_demo_takes_a_task_of_the_shipped_set_with_a_bare_ntp(tmp_path):
+    from probplan.cli import main
+    from probplan_sim.dataset import Dataset
+
+    assert main(["demo", "stacking", "--ntp", "--task", "17", "--out", str(tmp_path)]) == 0
+    assert Dataset.load(tmp_path / "demo.npz").demos[0].task["name"] == "stack_17"

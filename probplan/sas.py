@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from typing import TextIO
 
 from probplan.errors import UnsupportedFeature
+from probplan.sas_order import causal_order, reorder
 from probplan.task import Task
 
 SAS_VERSION = 3
@@ -155,7 +156,7 @@ def encode(task: Task) -> SASTask:
         encoder = _Encoder(task, excluded)
         encoded = encoder.encode()
         if encoded is not None:
-            return encoded
+            return reorder(encoded, causal_order(encoded))
         excluded |= encoder.broken
 
 
@@ -191,7 +192,7 @@ def _choose_groups(task: Task, excluded: set[int]) -> list[tuple[int, list[int]]
             if len(free) > 1:
                 heapq.heappush(heap, (-len(free), index, free))
             continue
-        chosen.append((index, free))
+        chosen.append((index, sorted(free, key=lambda a: task.atoms[a].strip("()").split())))
         taken.update(free)
     return chosen
 
@@ -242,6 +243,7 @@ class _Encoder:
         """The SAS+ task, or None if some groups broke (in :attr:`broken`)."""
         task = self.task
         operators = [op for op in map(self.operator, range(len(task.actions))) if op is not None]
+        operators.sort(key=lambda op: op.name)
         if self.broken:
             return None
         rules = [r for r in (self.rule(ax) for ax in task.axioms) if r is not None]
@@ -275,9 +277,10 @@ class _Encoder:
 
     def variables(self) -> list[Variable]:
         task = self.task
-        names: list[list[str]] = [[] for _ in self.size]
+        names: list[list[str]] = [[""] * size for size in self.size]
         for atom in range(task.num_atoms):
-            names[self.fact[atom][0]].append(f"Atom {fd_atom_name(task.atoms[atom])}")
+            var, value = self.fact[atom]
+            names[var][value] = f"Atom {fd_atom_name(task.atoms[atom])}"
         layer = [-1] * len(self.size)
         for atom in range(task.num_basic, task.num_atoms):
             layer[self.fact[atom][0]] = 0

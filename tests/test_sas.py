@@ -43,6 +43,12 @@ def encoded(task: Task) -> tuple[sas.SASTask, Interpreter]:
     return sas_task, Interpreter(read_sas(out.getvalue()), sas_task.atom_facts, task)
 
 
+def check_names(task: Task, sas_task: sas.SASTask) -> None:
+    """Each atom's fact carries the atom's name, FD's way."""
+    for atom, (var, value) in enumerate(sas_task.atom_facts):
+        assert sas_task.variables[var].values[value] == f"Atom {sas.fd_atom_name(task.atoms[atom])}"
+
+
 def check_state(task: Task, fd: Interpreter, state: frozenset[int]) -> list[frozenset[int]]:
     """Compare both semantics in one Task state; its successors."""
     sas_state = fd.encode(state)
@@ -73,6 +79,7 @@ def check_state(task: Task, fd: Interpreter, state: frozenset[int]) -> list[froz
 @given(tasks_with_groups())
 def test_random_tasks_agree_in_every_reachable_state(task: Task) -> None:
     sas_task, fd = encoded(task)
+    check_names(task, sas_task)
     assert fd.p.metric == task.has_costs
     assert fd.decode(fd.derive(fd.p.init)) == task.initial_state()
     for state in transitions(task):
@@ -108,6 +115,7 @@ def test_groups_become_multi_valued_variables(task: Task) -> None:
 def test_copied_problems_agree_along_random_walks(domain: Path, problem: Path) -> None:
     task = api.load_task(domain, problem)
     sas_task, fd = encoded(task)
+    check_names(task, sas_task)
     assert fd.decode(fd.derive(fd.p.init)) == task.initial_state()
     assert len(fd.p.operators) + sas_task.dropped_actions == len(task.actions)
     rng = random.Random(problem.name)
@@ -195,7 +203,8 @@ def test_a_group_the_initial_state_breaks_is_not_used() -> None:
 def test_empty_and_contradictory_goals_get_a_variable_of_their_own(goal_pos, goal_neg, goal_value) -> None:
     task = Task("t", "d", ("(p)",), 1, frozenset(), goal_pos, goal_neg, (Action("(a)", (), (), (0,), ()),))
     sas_task, fd = encoded(task)
-    assert sas_task.goal == ((1, goal_value),)
+    (goal_var,) = set(range(len(sas_task.variables))) - {v for v, _ in sas_task.atom_facts}
+    assert sas_task.goal == ((goal_var, goal_value),)
     assert fd.is_goal(fd.encode(frozenset())) == (goal_value == 0)
 
 
@@ -218,3 +227,29 @@ def test_costs_beyond_what_fd_reads_are_unsupported() -> None:
 def test_fd_atom_names() -> None:
     assert sas.fd_atom_name("(on a b)") == "on(a, b)"
     assert sas.fd_atom_name("(handempty)") == "handempty()"
+
+
+@SETTINGS
+@given(tasks_with_groups())
+def test_variables_come_in_causal_graph_order(task: Task) -> None:
+    """A variable read by an operator or axiom that sets another comes first, unless the
+    two depend on each other (one strongly connected component)."""
+    sas_task = sas.encode(task)
+    arcs = set()
+    for op in sas_task.operators:
+        readers = {v for v, _ in op.prevail} | {e.var for e in op.effects if e.pre != -1}
+        for e in op.effects:
+            arcs |= {(r, e.var) for r in readers | {v for v, _ in e.conditions} if r != e.var}
+    for rule in sas_task.rules:
+        arcs |= {(v, rule.var) for v, _ in rule.conditions if v != rule.var}
+    reach = {v: {v} for v in range(len(sas_task.variables))}
+    changed = True
+    while changed:  # transitive closure, the graphs are tiny
+        changed = False
+        for u, v in arcs:
+            if not reach[v] <= reach[u]:
+                reach[u] |= reach[v]
+                changed = True
+    for u, v in arcs:
+        if u not in reach[v]:  # no cycle through both
+            assert u < v, (u, v)

@@ -1,0 +1,148 @@
+"""The variable order of a SAS+ task: the causal graph's, as FD's translator orders them.
+
+FD's search is sensitive to the order of the variables (its successor generator, the ties
+of its open lists, the landmark factories' iteration): the same task with the variables in
+the order they were made ran lama-first past 100 s on depot p06, where FD's own
+translator's order finds a plan in 44 s.  So the variables are put in FD's order: the
+causal graph has an arc from every variable an operator or axiom reads (precondition,
+effect condition, body) to every variable it sets, weighted by how often; its strongly
+connected components come in topological order (readers before the variables they
+affect); within a component, greedily the variable with the least weight of arcs from the
+variables not yet placed, goal variables last, ties by the order of creation.  Written
+from the description of the causal-graph ordering in Helmert's JAIR 2006 paper on Fast
+Downward.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections import defaultdict
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # probplan.sas calls this module
+    from probplan import sas
+
+_GOAL_PENALTY = 100_000  # per arc into a goal variable: goal variables come last
+
+
+def causal_order(task: sas.SASTask) -> list[int]:
+    """The variables of ``task`` in causal-graph order (a permutation of their indices)."""
+    weights: dict[int, dict[int, int]] = defaultdict(lambda: defaultdict(int))
+    for op in task.operators:
+        readers = [v for v, _ in op.prevail] + [e.var for e in op.effects if e.pre != -1]
+        for effect in op.effects:
+            for source in (*readers, *(v for v, _ in effect.conditions)):
+                if source != effect.var:
+                    weights[source][effect.var] += 1
+    for rule in task.rules:
+        for source, _ in rule.conditions:
+            if source != rule.var:
+                weights[source][rule.var] += 1
+    goal_vars = {v for v, _ in task.goal}
+    order: list[int] = []
+    for component in _components(len(task.variables), weights):
+        order.extend(_order_component(component, weights, goal_vars) if len(component) > 1 else component)
+    return order
+
+
+def _components(count: int, weights: dict[int, dict[int, int]]) -> list[list[int]]:
+    """Strongly connected components, sources first (Tarjan's algorithm, iterative)."""
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    on_stack: set[int] = set()
+    stack: list[int] = []
+    found: list[list[int]] = []
+    for root in range(count):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(weights.get(root, {}))))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, successors = work[-1]
+            advanced = False
+            for nxt in successors:
+                if nxt not in index:
+                    index[nxt] = low[nxt] = len(index)
+                    stack.append(nxt)
+                    on_stack.add(nxt)
+                    work.append((nxt, iter(sorted(weights.get(nxt, {})))))
+                    advanced = True
+                    break
+                if nxt in on_stack:
+                    low[node] = min(low[node], index[nxt])
+            if advanced:
+                continue
+            work.pop()
+            if work:
+                parent = work[-1][0]
+                low[parent] = min(low[parent], low[node])
+            if low[node] == index[node]:
+                component = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    component.append(member)
+                    if member == node:
+                        break
+                found.append(sorted(component))
+    found.reverse()  # Tarjan finds sinks first
+    return found
+
+
+def _order_component(
+    component: list[int], weights: dict[int, dict[int, int]], goal_vars: set[int]
+) -> list[int]:
+    members = set(component)
+    incoming = dict.fromkeys(component, 0)
+    for source in component:
+        for target, weight in weights.get(source, {}).items():
+            if target in members:
+                incoming[target] += weight + (_GOAL_PENALTY + weight if target in goal_vars else 0)
+    position = {v: i for i, v in enumerate(component)}
+    heap = [(incoming[v], position[v], v) for v in component]
+    heapq.heapify(heap)
+    placed: set[int] = set()
+    order = []
+    while heap:
+        key, _, node = heapq.heappop(heap)
+        if node in placed or key != incoming[node]:
+            continue  # a stale entry
+        placed.add(node)
+        order.append(node)
+        for target, weight in weights.get(node, {}).items():
+            if target in members and target not in placed:
+                incoming[target] -= 2 * weight if target in goal_vars else weight
+                heapq.heappush(heap, (incoming[target], position[target], target))
+    return order
+
+
+def reorder(task: sas.SASTask, order: list[int]) -> sas.SASTask:
+    """``task`` with its variables renumbered: variable ``order[i]`` becomes ``i``."""
+    new = {old: i for i, old in enumerate(order)}
+
+    def facts(pairs) -> tuple[tuple[int, int], ...]:
+        return tuple(sorted((new[v], x) for v, x in pairs))
+
+    variables = tuple(replace(task.variables[old], name=f"var{i}") for i, old in enumerate(order))
+    operators = tuple(
+        replace(
+            op,
+            prevail=facts(op.prevail),
+            effects=tuple(replace(e, conditions=facts(e.conditions), var=new[e.var]) for e in op.effects),
+        )
+        for op in task.operators
+    )
+    rules = tuple(replace(r, conditions=facts(r.conditions), var=new[r.var]) for r in task.rules)
+    return replace(
+        task,
+        variables=variables,
+        mutexes=tuple(facts(group) for group in task.mutexes),
+        init=tuple(task.init[old] for old in order),
+        goal=facts(task.goal),
+        operators=operators,
+        rules=rules,
+        atom_facts=tuple((new[v], x) for v, x in task.atom_facts),
+    )

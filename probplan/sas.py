@@ -42,7 +42,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import TextIO
+from typing import NamedTuple, TextIO
 
 from probplan.errors import UnsupportedFeature
 from probplan.sas_order import causal_order, reorder
@@ -55,23 +55,20 @@ NONE_OF_THOSE = "<none of those>"
 Fact = tuple[int, int]  # (variable, value)
 
 
-@dataclass(frozen=True)
-class Variable:
+class Variable(NamedTuple):
     name: str
     axiom_layer: int  # -1 for a state variable, the layer for a derived one
     values: tuple[str, ...]
 
 
-@dataclass(frozen=True)
-class Effect:
+class Effect(NamedTuple):
     conditions: tuple[Fact, ...]
     var: int
     pre: int  # -1: any value
     post: int
 
 
-@dataclass(frozen=True)
-class Operator:
+class Operator(NamedTuple):
     name: str  # FD's plan line without the parentheses
     prevail: tuple[Fact, ...]
     effects: tuple[Effect, ...]
@@ -79,8 +76,7 @@ class Operator:
     action: int  # the index in Task.actions
 
 
-@dataclass(frozen=True)
-class Rule:
+class Rule(NamedTuple):
     conditions: tuple[Fact, ...]
     var: int
     pre: int  # the default value
@@ -234,7 +230,13 @@ class _Encoder:
     def conditions(self, pos: Iterable[int], neg: Iterable[int]) -> dict[int, int] | None:
         """The facts of a conjunction, or None if it contradicts itself."""
         out: dict[int, int] = {}
-        for var, value in [*(self.fact[a] for a in pos), *(self.negative(a) for a in neg)]:
+        fact = self.fact
+        for atom in pos:
+            var, value = fact[atom]
+            if out.setdefault(var, value) != value:
+                return None
+        for atom in neg:
+            var, value = self.negative(atom)
             if out.setdefault(var, value) != value:
                 return None
         return out
@@ -322,22 +324,28 @@ class _Encoder:
         adds: list[Effect] = [Effect((), var, pre.get(var, -1), value) for var, value in set_by_add.items()]
         effects = [((), (), action.add, action.delete)]
         effects += [(e.condition_pos, e.condition_neg, e.add, e.delete) for e in action.conditional]
+        fact, false = self.fact, self.false
         for k, (cpos, cneg, add, delete) in enumerate(effects):
-            cond = self.conditions(cpos, cneg)
-            if cond is None or any(pre.get(v, x) != x for v, x in cond.items()):
-                continue  # the effect never fires
-            cond = {v: x for v, x in cond.items() if v not in pre}  # implied by the precondition
+            cond: dict[int, int] | None = {}
+            if k > 0:
+                cond = self.conditions(cpos, cneg)
+                if cond is None or any(pre.get(v, x) != x for v, x in cond.items()):
+                    continue  # the effect never fires
+                cond = {v: x for v, x in cond.items() if v not in pre}  # implied by the precondition
+            conditions = tuple(sorted(cond.items()))
             for atom in delete:
-                var, value = self.fact[atom]
-                if var in set_by_add or pre.get(var, value) != value:
+                var, value = fact[atom]
+                before = pre.get(var, -1)
+                if var in set_by_add or before not in (-1, value):
                     continue  # overwritten by an add, or deletes an atom that is false
-                guard = dict(cond)
-                if var not in self.false and var not in pre:  # only if this atom was the true one
+                guarded = conditions
+                if before == -1 and var not in false:  # only if this atom was the true one
                     if k == 0:  # the guard would make a STRIPS operator conditional
                         self.broken.add(self.group_of_var[var])
-                    if guard.setdefault(var, value) != value:
+                    if cond.get(var, value) != value:
                         continue
-                deletes.append(Effect(tuple(sorted(guard.items())), var, pre.get(var, -1), self.none(var)))
+                    guarded = tuple(sorted({**cond, var: value}.items()))
+                deletes.append(Effect(guarded, var, before, self.none(var)))
             if k == 0:
                 continue  # the unconditional adds are in set_by_add
             for atom in add:
@@ -346,11 +354,11 @@ class _Encoder:
                     if set_by_add[var] != value:
                         self.broken.add(self.group_of_var[var])
                     continue
-                adds.append(Effect(tuple(sorted(cond.items())), var, pre.get(var, -1), value))
+                adds.append(Effect(conditions, var, pre.get(var, -1), value))
         deleted_vars = {e.var for e in deletes}
         # an add that keeps its variable's value does nothing, unless a delete came first
         adds = [e for e in adds if e.pre != e.post or e.var in deleted_vars]
-        effects_out = _unique(deletes) + _unique(adds)
+        effects_out = _unique(deletes) + _unique(adds) if action.conditional else deletes + adds
         if not effects_out:
             return None  # changes nothing: no plan needs it
         touched = {e.var for e in effects_out}

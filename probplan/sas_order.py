@@ -124,18 +124,22 @@ def reorder(task: sas.SASTask, order: list[int]) -> sas.SASTask:
     new = {old: i for i, old in enumerate(order)}
 
     def facts(pairs) -> tuple[tuple[int, int], ...]:
-        return tuple(sorted((new[v], x) for v, x in pairs))
+        if len(pairs) < 2:
+            return tuple((new[v], x) for v, x in pairs)
+        return tuple(sorted([(new[v], x) for v, x in pairs]))
 
-    variables = tuple(replace(task.variables[old], name=f"var{i}") for i, old in enumerate(order))
+    variables = tuple(task.variables[old]._replace(name=f"var{i}") for i, old in enumerate(order))
     operators = tuple(
-        replace(
-            op,
-            prevail=facts(op.prevail),
-            effects=tuple(replace(e, conditions=facts(e.conditions), var=new[e.var]) for e in op.effects),
+        type(op)(
+            op.name,
+            facts(op.prevail),
+            tuple(type(e)(facts(e.conditions), new[e.var], e.pre, e.post) for e in op.effects),
+            op.cost,
+            op.action,
         )
         for op in task.operators
     )
-    rules = tuple(replace(r, conditions=facts(r.conditions), var=new[r.var]) for r in task.rules)
+    rules = tuple(type(r)(facts(r.conditions), new[r.var], r.pre, r.post) for r in task.rules)
     return replace(
         task,
         variables=variables,

@@ -45,7 +45,7 @@ if TYPE_CHECKING:  # the validator and plan files load when first used: start-up
     import numpy as np
 
     from probplan.belief.decode import Reading
-    from probplan.jsonproblem import BeliefProblem
+    from probplan.jsonproblem import BeliefProblem, ProbabilisticProblem
     from probplan.pddl.plan import PlanStep
     from probplan.validate import Validation
 
@@ -53,6 +53,8 @@ __all__ = [
     "load",
     "ground",
     "load_task",
+    "load_belief",
+    "LoadedBelief",
     "warn_requirements",
     "solve",
     "Plan",
@@ -95,22 +97,56 @@ def load_task(
     """
     times = times or StageTimes()
     if str(problem_path).lower().endswith(".json"):
-        from probplan.jsonproblem import ground_json_problem, load_json_problem
-
-        with times.stage("parse"):
-            domain = load_domain(domain_path)
-            probabilistic = load_json_problem(problem_path, domain)
-        warn_requirements(warn, domain)
-        with times.stage("ground"):
-            belief = ground_json_problem(
-                domain, probabilistic, prune_irrelevant=prune_irrelevant, statistics=statistics
-            )
-        return belief.task
+        loaded = load_belief(
+            domain_path,
+            problem_path,
+            times=times,
+            prune_irrelevant=prune_irrelevant,
+            statistics=statistics,
+            warn=warn,
+        )
+        return loaded.belief.task
     with times.stage("parse"):
         domain, problem = load(domain_path, problem_path)
     warn_requirements(warn, domain, problem)
     with times.stage("ground"):
         return ground(domain, problem, prune_irrelevant=prune_irrelevant, statistics=statistics)
+
+
+@dataclass(frozen=True)
+class LoadedBelief:
+    """A probabilistic JSON problem parsed and grounded: the parsed domain and problem
+    (the SP baseline thresholds the problem, a plan's steps are checked against both),
+    and the grounded belief problem (task, initial belief, goal distribution)."""
+
+    domain: ast.Domain
+    problem: ProbabilisticProblem
+    belief: BeliefProblem
+
+
+def load_belief(
+    domain_path: str | Path,
+    problem_path: str | Path,
+    *,
+    times: StageTimes | None = None,
+    prune_irrelevant: bool = True,
+    statistics: GroundingStatistics | None = None,
+    warn: Callable[[str], None] | None = None,
+) -> LoadedBelief:
+    """:func:`load_task` for a probabilistic ``.json`` problem (docs/belief.md), keeping the
+    belief: grounded from its possibly-true atoms, with the uncertain ones kept."""
+    from probplan.jsonproblem import ground_json_problem, load_json_problem
+
+    times = times or StageTimes()
+    with times.stage("parse"):
+        domain = load_domain(domain_path)
+        problem = load_json_problem(problem_path, domain)
+    warn_requirements(warn, domain)
+    with times.stage("ground"):
+        belief = ground_json_problem(
+            domain, problem, prune_irrelevant=prune_irrelevant, statistics=statistics
+        )
+    return LoadedBelief(domain, problem, belief)
 
 
 def warn_requirements(

@@ -33,7 +33,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "solve": ("probplan.commands.solve", "plan for a PDDL (.pddl) or probabilistic (.json) problem"),
     "ground": ("probplan.commands.ground", "ground a problem and report atom, action, axiom counts"),
     "validate": ("probplan.commands.validate", "check a plan on the lifted PDDL semantics"),
-    "simulate": ("probplan.belief.command_simulate", "attempt a plan's actions on a belief"),
+    "simulate": ("probplan.commands.simulate", "attempt a plan's actions on a belief"),
     "demo": ("probplan_sim.command", "record a simulated demonstration (needs the [sim] extra)"),
     "sgn": ("probplan_grounding.command", "train and query Symbol Grounding Networks (needs [sgn])"),
     "experiment": ("probplan.experiment.command", "run the one-shot imitation experiments"),

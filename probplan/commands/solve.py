@@ -1,7 +1,7 @@
 """``probplan solve DOMAIN PROBLEM``: plan for a PDDL problem, or hand a .json one to the belief planner.
 
 A ``.pddl`` problem goes parse → ground → discrete search (probplan.search); a ``.json``
-problem goes to ``probplan.belief.command.run_solve`` with the same options.  The plan goes
+problem goes to ``probplan.commands.solve_belief.run_solve`` with the same options.  The plan goes
 to stdout (and ``--plan-file``) in the IPC format, progress and statistics to stderr, or
 one JSON object with ``--json`` (probplan.commands.report).
 
@@ -70,7 +70,7 @@ def _positive(kind: type):
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    from probplan.belief.command import add_arguments
+    from probplan.commands.solve_belief import add_arguments
 
     parser.add_argument("domain", help="the domain file (.pddl)")
     parser.add_argument("problem", help="the problem: .pddl (discrete) or .json (probabilistic)")
@@ -171,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
     task = None
     try:
         if args.problem.lower().endswith(".json"):
-            from probplan.belief.command import run_solve
+            from probplan.commands.solve_belief import run_solve
 
             return run_solve(args)
         solve = _solve_fd if args.engine == "fd" else _solve_pddl
@@ -236,6 +236,7 @@ def _solve_fd(args: argparse.Namespace, limits: Limits, times: StageTimes):
         downward=args.fd_path,
         log=None if quiet else to_stderr(),
         times=times,
+        check=False,  # the lifted validator checks it below
     )
     if result.plan is not None:
         with times.stage("validate"):

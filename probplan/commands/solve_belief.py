@@ -159,24 +159,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_solve(args: argparse.Namespace) -> int:
-    from probplan.api import warn_requirements
+    from probplan.api import load_belief
     from probplan.belief.model import compile_model
-    from probplan.commands.report import StageTimes, to_stderr
-    from probplan.jsonproblem import ground_json_problem, load_json_problem
+    from probplan.commands.report import to_stderr
     from probplan.outcome import Limits
-    from probplan.pddl.parser import load_domain
+    from probplan.timing import StageTimes
 
     limits = Limits.from_seconds(args.time_limit)
     times = StageTimes()
     method = _method(args)
     options = _method_options(args, method)  # before any work: a bad combination fails at once
-    with times.stage("parse"):
-        domain = load_domain(args.domain)
-        problem = load_json_problem(args.problem, domain)
-    warn_requirements(None if args.quiet else to_stderr(), domain)
+    # the SP plan is attempted on the belief afterwards: keep every applicable action
+    loaded = load_belief(
+        args.domain,
+        args.problem,
+        times=times,
+        prune_irrelevant=method != "sp",
+        warn=None if args.quiet else to_stderr(),
+    )
+    domain, problem, belief = loaded.domain, loaded.problem, loaded.belief
     with times.stage("ground"):
-        # the SP plan is attempted on the belief afterwards: keep every applicable action
-        belief = ground_json_problem(domain, problem, prune_irrelevant=method != "sp")
         model = compile_model(belief.task)
     if method == "sp":
         threshold = 0.5 if args.discretize is None else args.discretize

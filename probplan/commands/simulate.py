@@ -18,12 +18,13 @@ import json
 
 import numpy as np
 
+from probplan.api import load_belief
 from probplan.belief.model import compile_model
 from probplan.errors import InputError
-from probplan.jsonproblem import ProbabilisticProblem, fits, ground_json_problem, load_json_problem
+from probplan.jsonproblem import ProbabilisticProblem, fits
 from probplan.pddl import syntax as ast
 from probplan.pddl.check import did_you_mean
-from probplan.pddl.parser import load_domain, read_source
+from probplan.pddl.parser import read_source
 from probplan.pddl.plan import PlanStep, parse_plan
 
 
@@ -40,10 +41,9 @@ def run(args: argparse.Namespace) -> int:
             f"simulate attempts a plan on a belief, so its problem is a probabilistic JSON "
             f"problem (a .json file, docs/belief.md); '{args.problem}' is not one"
         )
-    domain = load_domain(args.domain)
-    problem = load_json_problem(args.problem, domain)
+    loaded = load_belief(args.domain, args.problem, prune_irrelevant=False)
+    domain, problem, belief = loaded.domain, loaded.problem, loaded.belief
     steps = parse_plan(read_source(args.plan, "plan"), args.plan)
-    belief = ground_json_problem(domain, problem, prune_irrelevant=False)
     model = compile_model(belief.task)
     index = {a.name: i for i, a in enumerate(belief.task.actions)}
     actions = [_resolve(step, domain, problem, index) for step in steps]

@@ -124,8 +124,11 @@ def reorder(task: sas.SASTask, order: list[int]) -> sas.SASTask:
     new = {old: i for i, old in enumerate(order)}
 
     def facts(pairs) -> tuple[tuple[int, int], ...]:
-        if len(pairs) < 2:
-            return tuple((new[v], x) for v, x in pairs)
+        if not pairs:
+            return ()
+        if len(pairs) == 1:
+            ((var, value),) = pairs
+            return ((new[var], value),)
         return tuple(sorted([(new[v], x) for v, x in pairs]))
 
     variables = tuple(task.variables[old]._replace(name=f"var{i}") for i, old in enumerate(order))

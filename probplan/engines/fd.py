@@ -107,6 +107,7 @@ def plan(
     downward: str | os.PathLike | None = None,
     log: Callable[[str], None] | None = None,
     times: StageTimes | None = None,
+    check: bool = True,
 ) -> SearchResult:
     """Plan for ``task`` with Fast Downward's search; the plan as indices into ``task.actions``.
 
@@ -137,7 +138,7 @@ def plan(
     expanded, generated = int(stats.pop("expanded", 0)), int(stats.pop("generated", 0))
     statistics = {"engine": "fd", "fd_search": query, "sas_operators": len(encoded.operators), **stats}
     if plan_text is not None and code in (0, 1, 2, 3):
-        steps = _map_plan(task, encoded, plan_text)
+        steps = _map_plan(task, encoded, plan_text, check)
         return SearchResult(Status.SOLVED, steps, _cost(task, steps), expanded, generated, statistics)
     if code in _EXIT_STATUS:
         return SearchResult(_EXIT_STATUS[code], None, None, expanded, generated, statistics)
@@ -244,7 +245,7 @@ def _read_plan(path: Path) -> list[str] | None:
     return [line.strip() for line in lines if line.strip().startswith("(")]
 
 
-def _map_plan(task: Task, encoded: sas.SASTask, lines: list[str]) -> tuple[int, ...]:
+def _map_plan(task: Task, encoded: sas.SASTask, lines: list[str], check: bool) -> tuple[int, ...]:
     """FD's plan lines as action indices, checked step by step on the Task's semantics.
 
     Names map to actions through the SAS+ operators; should two actions share a name, the
@@ -254,6 +255,11 @@ def _map_plan(task: Task, encoded: sas.SASTask, lines: list[str]) -> tuple[int, 
     by_name: dict[str, list[int]] = {}
     for op in encoded.operators:
         by_name.setdefault(f"({op.name})", []).append(op.action)
+    if not check and all(len(actions) == 1 for actions in by_name.values()):
+        try:
+            return tuple(by_name[line][0] for line in lines)
+        except KeyError as unknown:
+            raise RuntimeError(f"Fast Downward's plan names {unknown}, no operator of the task") from None
     state = task.initial_state()
     steps = []
     for number, line in enumerate(lines, 1):

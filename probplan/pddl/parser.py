@@ -142,9 +142,13 @@ def read_source(path: str | os.PathLike[str], kind: str = "input") -> str:
     if data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
         try:
             return data.decode("utf-16")
-        except UnicodeDecodeError:
+        except UnicodeDecodeError as error:  # located, so that an editor shows the bad bytes
+            before = data[: error.start].decode("utf-16")
+            line = before.count("\n") + 1
+            column = len(before) - before.rfind("\n")
             raise InputError(
-                f"cannot read {kind} file '{path}': invalid UTF-16 after its byte-order mark"
+                f"cannot read {kind} file: invalid UTF-16 after its byte-order mark ({error.reason})",
+                SourceLocation(str(path), line, column),
             ) from None
     if data.startswith(codecs.BOM_UTF8):
         data = data[len(codecs.BOM_UTF8) :]

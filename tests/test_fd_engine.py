@@ -210,3 +210,12 @@ def test_ground_sas_file_is_what_fd_reads(tmp_path, capsys) -> None:
     assert run.returncode == 0, run.stdout[-2000:]
     steps = [line for line in plan_file.read_text().splitlines() if line.startswith("(")]
     assert api.validate(*api.load(domain, problem), steps).valid
+
+
+def test_a_binary_that_cannot_run_is_unsupported(tmp_path) -> None:
+    fake = tmp_path / "downward"
+    fake.write_bytes(b"\x00\x01 not a program")
+    fake.chmod(0o755)
+    task = api.load_task(GRIPPER / "domain.pddl", GRIPPER / "prob01.pddl")
+    with pytest.raises(UnsupportedFeature, match="cannot run Fast Downward's search"):
+        fd.plan(task, downward=fake)

@@ -16,6 +16,7 @@ wall time.  FD's exit codes are probplan's (docs/cli.md), so they map one to one
 from __future__ import annotations
 
 import ctypes
+import errno
 import importlib.util
 import math
 import os
@@ -179,16 +180,21 @@ def _run(
     stats: dict[str, float] = {}
     tail: list[str] = []
     with open(sas_path, "rb") as stdin:
-        process = subprocess.Popen(
-            command,
-            stdin=stdin,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            cwd=sas_path.parent,
-            text=True,
-            errors="replace",
-            preexec_fn=set_limits,
-        )
+        try:
+            process = subprocess.Popen(
+                command,
+                stdin=stdin,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                cwd=sas_path.parent,
+                text=True,
+                errors="replace",
+                preexec_fn=set_limits,
+            )
+        except OSError as error:  # no room to start it under --memory-limit, or not runnable
+            if error.errno == errno.ENOMEM:
+                return 22, stats, "no memory to start the search"
+            raise UnsupportedFeature(f"cannot run Fast Downward's search {binary}: {error}") from None
     killed = threading.Event()
 
     def kill() -> None:

@@ -225,7 +225,9 @@ class _Value:
     location: SourceLocation
 
 
-_TOKEN = re.compile(r'\s*(?:("(?:[^"\\]|\\.)*")|([{}\[\],:])|([^\s{}\[\],:"]+))')
+# no leading ``\s*``: finditer steps over blank space one character at a time, where a
+# ``\s*`` that fails at the end of the text would rescan the rest of it from every blank
+_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|[{}\[\],:]|[^\s{}\[\],:"]+')
 
 
 class _Walker:
@@ -234,11 +236,7 @@ class _Walker:
     def __init__(self, text: str, file: str) -> None:
         self.text = text
         self.file = file
-        self.tokens = [
-            (m.group(1) or m.group(2) or m.group(3), m.start(m.lastindex or 0))
-            for m in _TOKEN.finditer(text)
-            if m.lastindex
-        ]
+        self.tokens = [(m.group(), m.start()) for m in _TOKEN.finditer(text)]
         self.line_starts = [0] + [m.end() for m in re.finditer("\n", text)]
         self.next = 0
 

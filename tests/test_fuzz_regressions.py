@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import codecs
+import time
 from pathlib import Path
 
 from probplan.cli import main
+from probplan.jsonproblem import load_json_problem
+from probplan.pddl.parser import load_domain
 
 BLOCKS = Path(__file__).resolve().parent.parent / "domains" / "blocksworld"
 
@@ -18,3 +21,15 @@ def test_truncated_utf16_is_an_input_error_at_the_bad_bytes(capsys, tmp_path) ->
     assert main(["ground", str(BLOCKS / "domain.pddl"), str(problem), "--quiet"]) == 31
     # the last '}' is the character cut in half
     assert capsys.readouterr().err.startswith(f"{problem}:2:18: error: cannot read problem file: invalid UTF-16")
+
+
+def test_a_json_problem_padded_with_megabytes_of_blank_space_loads_at_once(tmp_path) -> None:
+    """A JSON problem followed by 2.6 MB of blank space (fuzz kind ``huge``) did not finish
+    loading: the position walker's token pattern began with ``\\s*``, which at the end of
+    the text rescanned all the blank space that followed from every blank (40 KB took
+    53 s).  Now 2 MB take a fraction of a second; 10 s is for a loaded machine."""
+    problem = tmp_path / "p.json"
+    problem.write_text((BLOCKS / "stack-3.json").read_text() + " \n\t" * 700_000)
+    started = time.monotonic()
+    load_json_problem(problem, load_domain(BLOCKS / "domain.pddl"))
+    assert time.monotonic() - started < 10

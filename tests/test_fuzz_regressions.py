@@ -33,3 +33,14 @@ def test_a_json_problem_padded_with_megabytes_of_blank_space_loads_at_once(tmp_p
     started = time.monotonic()
     load_json_problem(problem, load_domain(BLOCKS / "domain.pddl"))
     assert time.monotonic() - started < 10
+
+
+def test_a_plan_file_of_many_blank_lines_is_read_at_once(tmp_path) -> None:
+    """A plan followed by 100,000 blank lines took 15 s to validate (found with the fuzzer's
+    blank-space padding): the cost line's pattern began each line with ``\\s*``, which ran
+    over every following blank line before failing, from every line start."""
+    plan = tmp_path / "p.plan"
+    plan.write_text("(unstack c a)\n" + "\n" * 300_000 + "; cost = 1 (unit cost)\n")
+    started = time.monotonic()
+    assert main(["validate", str(BLOCKS / "domain.pddl"), str(BLOCKS / "stack-3.pddl"), str(plan)]) == 1
+    assert time.monotonic() - started < 10

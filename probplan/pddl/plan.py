@@ -50,7 +50,7 @@ _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_\-]*")
 _TIMESTAMP = re.compile(r"\d+(\.\d+)?\s*:\s*")
 _DURATION = re.compile(r"\[[^\]\n]*\]")
 _SPACE = re.compile(r"\s*")
-_COST_LINE = re.compile(r"^\s*;\s*cost\s*=\s*(\d+)\s*\((unit|general) cost\)\s*$", re.M)
+_COST_LINE = re.compile(r"^[^\S\n]*;[^\S\n]*cost[^\S\n]*=[^\S\n]*(\d+)[^\S\n]*\((unit|general) cost\)[^\S\n]*$", re.M)
 
 
 def parse_plan(text: str, file: str = "<plan>", first_line: int = 1) -> tuple[PlanStep, ...]:

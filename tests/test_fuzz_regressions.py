@@ -20,7 +20,9 @@ def test_truncated_utf16_is_an_input_error_at_the_bad_bytes(capsys, tmp_path) ->
     problem.write_bytes(codecs.BOM_UTF16_LE + '{"init":\n {"(clear a)": 1}}'.encode("utf-16-le")[:-1])
     assert main(["ground", str(BLOCKS / "domain.pddl"), str(problem), "--quiet"]) == 31
     # the last '}' is the character cut in half
-    assert capsys.readouterr().err.startswith(f"{problem}:2:18: error: cannot read problem file: invalid UTF-16")
+    assert capsys.readouterr().err.startswith(
+        f"{problem}:2:18: error: cannot read problem file: invalid UTF-16"
+    )
 
 
 def test_a_json_problem_padded_with_megabytes_of_blank_space_loads_at_once(tmp_path) -> None:

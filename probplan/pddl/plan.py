@@ -50,7 +50,11 @@ _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_\-]*")
 _TIMESTAMP = re.compile(r"\d+(\.\d+)?\s*:\s*")
 _DURATION = re.compile(r"\[[^\]\n]*\]")
 _SPACE = re.compile(r"\s*")
-_COST_LINE = re.compile(r"^[^\S\n]*;[^\S\n]*cost[^\S\n]*=[^\S\n]*(\d+)[^\S\n]*\((unit|general) cost\)[^\S\n]*$", re.M)
+# blanks within a line only: a \s* at a line start would run over every blank line after it
+_BLANK = r"[^\S\n]*"
+_COST_LINE = re.compile(
+    rf"^{_BLANK};{_BLANK}cost{_BLANK}={_BLANK}(\d+){_BLANK}\((unit|general) cost\){_BLANK}$", re.M
+)
 
 
 def parse_plan(text: str, file: str = "<plan>", first_line: int = 1) -> tuple[PlanStep, ...]:

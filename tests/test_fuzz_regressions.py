@@ -46,3 +46,21 @@ def test_a_plan_file_of_many_blank_lines_is_read_at_once(tmp_path) -> None:
     started = time.monotonic()
     assert main(["validate", str(BLOCKS / "domain.pddl"), str(BLOCKS / "stack-3.pddl"), str(plan)]) == 1
     assert time.monotonic() - started < 10
+
+
+def test_lone_cr_line_ends_are_line_ends(capsys, tmp_path) -> None:
+    """The blocks domain with lone CR line ends (fuzz kind ``encoding``) was exit 31 at
+    1:1099: its first comment ran to the end of the file.  Now it grounds, and errors are
+    on the lines an editor shows."""
+    benchmarks = Path(__file__).resolve().parent / "data" / "benchmarks" / "blocks"
+    domain = tmp_path / "domain.pddl"
+    domain.write_bytes(
+        (benchmarks / "domain.pddl").read_bytes().replace(b"\r\n", b"\n").replace(b"\n", b"\r")
+    )
+    assert main(["ground", str(domain), str(benchmarks / "probBLOCKS-4-1.pddl"), "--quiet"]) == 0
+    problem = tmp_path / "p.pddl"
+    problem.write_bytes(
+        b"; a comment\r(define (problem p) (:domain blocks)\r(:init (clean a)) (:goal (clear a)))"
+    )
+    assert main(["ground", str(domain), str(problem), "--quiet"]) == 31
+    assert capsys.readouterr().err.startswith(f"{problem}:3:9: error: undefined predicate 'clean'")

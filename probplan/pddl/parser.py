@@ -129,7 +129,8 @@ def read_source(path: str | os.PathLike[str], kind: str = "input") -> str:
 
     Old IPC files carry Latin-1 bytes in comments, so undecodable UTF-8 falls back to
     Latin-1 rather than failing on a comment.  A byte-order mark (UTF-8, as Windows editors
-    write it, or UTF-16) says how to decode and is not part of the text.
+    write it, or UTF-16) says how to decode and is not part of the text.  Line ends become
+    LF (see :func:`_unix_lines`).
     """
     try:
         data = Path(path).read_bytes()
@@ -141,9 +142,9 @@ def read_source(path: str | os.PathLike[str], kind: str = "input") -> str:
         raise InputError(f"cannot read {kind} file '{path}': {error.strerror}") from None
     if data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
         try:
-            return data.decode("utf-16")
+            return _unix_lines(data.decode("utf-16"))
         except UnicodeDecodeError as error:  # located, so that an editor shows the bad bytes
-            before = data[: error.start].decode("utf-16")
+            before = _unix_lines(data[: error.start].decode("utf-16"))
             line = before.count("\n") + 1
             column = len(before) - before.rfind("\n")
             raise InputError(
@@ -153,9 +154,19 @@ def read_source(path: str | os.PathLike[str], kind: str = "input") -> str:
     if data.startswith(codecs.BOM_UTF8):
         data = data[len(codecs.BOM_UTF8) :]
     try:
-        return data.decode("utf-8")
+        return _unix_lines(data.decode("utf-8"))
     except UnicodeDecodeError:
-        return data.decode("latin-1")
+        return _unix_lines(data.decode("latin-1"))
+
+
+def _unix_lines(text: str) -> str:
+    """``text`` with CRLF and lone CR (old Mac editors) line ends as LF.
+
+    Editors end a line at a lone CR too; read as a blank, a comment there would run to the
+    end of the file and every later line would be counted as part of the first.  CRLF to LF
+    keeps every line and column.
+    """
+    return text.replace("\r\n", "\n").replace("\r", "\n") if "\r" in text else text
 
 
 @contextmanager

@@ -72,6 +72,7 @@ class LiftedWorld:
         }
         self.actions = {a.name: a for a in domain.actions}
         self._members: dict[tuple[str, ...], list[str]] = {}
+        self._member_sets: dict[tuple[str, ...], frozenset[str]] = {}
         declared = {p.name: p for p in domain.predicates}
         # the bindings a derived definition is tried on: its head's types, narrowed by the
         # predicate's declared ones (psr writes (:derived (upstream ?x ?sx ?y ?sy) ...) untyped)
@@ -95,6 +96,15 @@ class LiftedWorld:
             result = list(dict.fromkeys(o for t in types for o in self.objects_of.get(t, ())))
             self._members[key] = result
         return result
+
+    def is_member(self, obj: str, types: Sequence[str]) -> bool:
+        """Whether ``obj`` is of one of ``types``: a set lookup (a plan checks every argument
+        of every step; the list of :meth:`members` made that linear in the objects)."""
+        key = tuple(types)
+        found = self._member_sets.get(key)
+        if found is None:
+            found = self._member_sets[key] = frozenset(self.members(types))
+        return obj in found
 
     # --- conditions ------------------------------------------------------------------
 
@@ -280,7 +290,7 @@ def validate(domain: ast.Domain, problem: ast.Problem, plan: Iterable[PlanStep])
             )
         args = tuple(arg.lower() for arg in step.args)
         for param, arg in zip(action.params, args):
-            if arg not in world.members(param.types):
+            if not world.is_member(arg, param.types):
                 from probplan.pddl.check import did_you_mean  # only the error message needs it
 
                 objects = world.members((ast.OBJECT_TYPE,))

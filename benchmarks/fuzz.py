@@ -23,7 +23,7 @@ documented limits (PDDL 100 levels, JSON 32): within them a PDDL problem keeps i
 the parser), or a file (PDDL, JSON, plan) padded to 0.5 to 3 MB with comments or blank
 space, or a JSON section of 1,000 to 20,000 junk entries.
 ``encoding``: a UTF-8 byte-order mark, UTF-16 with and without one, Latin-1 bytes, CRLF
-or lone CR line ends, NUL bytes, invalid UTF-8.  A mark, UTF-16 with a mark and CRLF
+or lone CR line ends, NUL bytes, invalid UTF-8.  A mark, UTF-16 with a mark, CRLF and CR
 change no meaning, so they must keep the original's exit code.
 ``truncate``: the file cut mid-token, mid-string, mid-number, after an opening
 parenthesis, inside a comment, between CR and LF, inside a UTF-8 character, just after a
@@ -447,7 +447,7 @@ def some_input(
     )
 
 
-LOSSLESS = {"utf-8-bom", "utf-16-bom", "crlf"}
+LOSSLESS = {"utf-8-bom", "utf-16-bom", "crlf", "cr"}
 
 
 def encode(rng: random.Random, text: str, how: str) -> bytes:
@@ -574,6 +574,11 @@ def breach(case: Case, code: int, err: str, seconds: float) -> str | None:
     return None
 
 
+# how often a kind is drawn: a ``huge`` input costs about ten times another (0.2 s), and
+# at the same weight would take half of a long run
+WEIGHTS = {"huge": 0.2}
+
+
 def summary(runs: dict[str, int], breaks: int, internal: int) -> str:
     return (
         f"{sum(runs.values())} inputs ("
@@ -593,7 +598,7 @@ def fuzz(
     breaks = internal = 0
     deadline = time.monotonic() + seconds if seconds is not None else None
     while (count is None or sum(runs.values()) < count) and (deadline is None or time.monotonic() < deadline):
-        kind = rng.choice(kinds)
+        kind = rng.choices(kinds, [WEIGHTS.get(kind, 1) for kind in kinds])[0]
         case = CASES[kind](rng, work)
         started = time.monotonic()
         code, err = run(case.argv)

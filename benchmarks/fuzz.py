@@ -30,7 +30,8 @@ parenthesis, inside a comment, between CR and LF, inside a UTF-8 character, just
 byte-order mark.
 
 Runs in this process through ``probplan.cli.main`` (thousands of runs a minute); every
-input that breaks the contract is written to ``--out`` and printed.  The last line gives
+input that breaks the contract (or takes over 30 s of CPU: no input here is that big) is
+written to ``--out`` and printed.  ``--jobs N`` runs N processes.  The last line gives
 the inputs run per kind and the contract breaks, internal errors (exit 35) counted apart.
 ``tests/test_parse_errors.py`` runs a share of the ``pddl`` edits on every test run,
 ``tests/test_fuzz_kinds.py`` a few inputs of every kind.
@@ -540,7 +541,9 @@ CASES: dict[str, Callable[[random.Random, Path], Case]] = {
 }
 
 
-SLOW = 30  # seconds: no input of these sizes takes that long unless some step is quadratic
+# CPU seconds (wall time on a shared machine says little): no input of these sizes takes
+# that long unless some step is quadratic (the 3 MB plan file: 3 s)
+SLOW = 30
 _originals: dict[tuple[str, ...], int] = {}
 
 
@@ -555,7 +558,7 @@ def original_exit(argv: list[str]) -> int:
 def breach(case: Case, code: int, err: str, seconds: float) -> str | None:
     """What in one run breaks the contract, or None."""
     if seconds > SLOW:
-        return f"took {seconds:.0f} s"
+        return f"took {seconds:.0f} s of CPU"
     if code == EXIT_INTERNAL_ERROR:
         return "internal error"
     if code not in case.allowed:
@@ -600,12 +603,12 @@ def fuzz(
     while (count is None or sum(runs.values()) < count) and (deadline is None or time.monotonic() < deadline):
         kind = rng.choices(kinds, [WEIGHTS.get(kind, 1) for kind in kinds])[0]
         case = CASES[kind](rng, work)
-        started = time.monotonic()
+        cpu = time.process_time()
         code, err = run(case.argv)
         runs[kind] += 1
         if sum(runs.values()) % 5_000 == 0:  # a long run shows how far it got
             print(f"seed {seed}: {summary(runs, breaks, internal)}", flush=True)
-        problem = breach(case, code, err, time.monotonic() - started)
+        problem = breach(case, code, err, time.process_time() - cpu)
         if problem is None:
             continue
         breaks += 1

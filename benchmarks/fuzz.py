@@ -33,8 +33,9 @@ Runs in this process through ``probplan.cli.main`` (thousands of runs a minute);
 input that breaks the contract (or takes over 30 s of CPU: no input here is that big) is
 written to ``--out`` and printed.  ``--jobs N`` runs N processes.  The last line gives
 the inputs run per kind and the contract breaks, internal errors (exit 35) counted apart.
-``tests/test_parse_errors.py`` runs a share of the ``pddl`` edits on every test run,
-``tests/test_fuzz_kinds.py`` a few inputs of every kind.
+A fifth of the runs add ``--json``: stdout must be one JSON object, for exit 31 and 34
+with its status and the location.  ``tests/test_parse_errors.py`` runs a share of the
+``pddl`` edits on every test run, ``tests/test_fuzz_kinds.py`` a few inputs of every kind.
 """
 
 from __future__ import annotations
@@ -85,11 +86,12 @@ class Case:
     same_as: list[str] | None = None
 
 
-def run(argv: list[str]) -> tuple[int, str]:
-    err = io.StringIO()
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+def run(argv: list[str]) -> tuple[int, str, str]:
+    """The exit code, stdout and stderr of one command line."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = probplan(argv)
-    return code, err.getvalue()
+    return code, out.getvalue(), err.getvalue()
 
 
 def edit_text(rng: random.Random, text: str) -> str:
@@ -555,7 +557,26 @@ def original_exit(argv: list[str]) -> int:
     return _originals[key]
 
 
-def breach(case: Case, code: int, err: str, seconds: float) -> str | None:
+FAILURE_STATUS = {31: "input-error", 34: "unsupported"}
+
+
+def json_breach(case: Case, code: int, out: str) -> str | None:
+    """What in the stdout of a ``--json`` run breaks the contract: it is one JSON object,
+    and an input error's has its status and the location in an edited file."""
+    try:
+        reply = json.loads(out)
+    except ValueError:
+        return "--json printed no JSON object"
+    if not isinstance(reply, dict):
+        return "--json printed no JSON object"
+    if code in FAILURE_STATUS:
+        where = reply.get("location") or {}
+        if reply.get("status") != FAILURE_STATUS[code] or where.get("file") not in map(str, case.inputs):
+            return f"--json: status {reply.get('status')!r} at {where or None} for exit {code}"
+    return None
+
+
+def breach(case: Case, code: int, out: str, err: str, seconds: float) -> str | None:
     """What in one run breaks the contract, or None."""
     if seconds > SLOW:
         return f"took {seconds:.0f} s of CPU"
@@ -574,7 +595,7 @@ def breach(case: Case, code: int, err: str, seconds: float) -> str | None:
         expected = original_exit(case.same_as)
         if expected != code:
             return f"exit {code} where the unedited input gives {expected}"
-    return None
+    return json_breach(case, code, out) if "--json" in case.argv else None
 
 
 # how often a kind is drawn: a ``huge`` input costs about ten times another (0.2 s), and
@@ -604,11 +625,13 @@ def fuzz(
         kind = rng.choices(kinds, [WEIGHTS.get(kind, 1) for kind in kinds])[0]
         case = CASES[kind](rng, work)
         cpu = time.process_time()
-        code, err = run(case.argv)
+        if rng.random() < 0.2:  # every exit prints one JSON object
+            case.argv.append("--json")
+        code, stdout, err = run(case.argv)
         runs[kind] += 1
         if sum(runs.values()) % 5_000 == 0:  # a long run shows how far it got
             print(f"seed {seed}: {summary(runs, breaks, internal)}", flush=True)
-        problem = breach(case, code, err, time.process_time() - cpu)
+        problem = breach(case, code, stdout, err, time.process_time() - cpu)
         if problem is None:
             continue
         breaks += 1

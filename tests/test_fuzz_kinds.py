@@ -28,7 +28,7 @@ def test_every_kind_stays_in_the_contract(fuzz, kind, tmp_path) -> None:
 
 
 def test_a_break_is_counted_and_its_inputs_kept(fuzz, tmp_path, monkeypatch) -> None:
-    monkeypatch.setattr(fuzz, "run", lambda argv: (35, "internal error: a bug"))
+    monkeypatch.setattr(fuzz, "run", lambda argv: (35, "", "internal error: a bug"))
     runs, breaks, internal = fuzz.fuzz(["json"], seed=1, count=2, seconds=None, out=tmp_path)
     assert (runs, breaks, internal) == ({"json": 2}, 2, 2)
     assert (tmp_path / "failure-2" / "problem.json").exists()

@@ -91,30 +91,14 @@ def _write_sas(task: Task, path: str) -> dict[str, int]:
 
 
 def _load_task(args: argparse.Namespace, times: StageTimes, statistics: GroundingStatistics) -> Task:
-    warn = None if args.quiet else to_stderr()
-    if not args.problem.lower().endswith(".json"):
-        return api.load_task(
-            args.domain,
-            args.problem,
-            times=times,
-            prune_irrelevant=not args.keep_irrelevant,
-            statistics=statistics,
-            warn=warn,
-        )
-    # api.load_task grounds a JSON problem without passing on the statistics, which were
-    # reported as 0; this is its JSON branch with them
-    from probplan.jsonproblem import ground_json_problem, load_json_problem
-    from probplan.pddl.parser import load_domain
-
-    with times.stage("parse"):
-        domain = load_domain(args.domain)
-        problem = load_json_problem(args.problem, domain)
-    api.warn_requirements(warn, domain)
-    with times.stage("ground"):
-        belief = ground_json_problem(
-            domain, problem, prune_irrelevant=not args.keep_irrelevant, statistics=statistics
-        )
-    return belief.task
+    return api.load_task(
+        args.domain,
+        args.problem,
+        times=times,
+        prune_irrelevant=not args.keep_irrelevant,
+        statistics=statistics,
+        warn=None if args.quiet else to_stderr(),
+    )
 
 
 def _listing(task: Task) -> dict[str, list[str]]:

@@ -14,10 +14,11 @@ import json
 import sys
 
 from probplan import api
-from probplan.commands.report import StageTimes, check_plan_file, to_stderr
+from probplan.commands.report import check_plan_file, to_stderr
 from probplan.errors import InputError
 from probplan.ground import GroundingStatistics
 from probplan.task import Task
+from probplan.timing import StageTimes
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

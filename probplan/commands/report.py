@@ -23,7 +23,7 @@ from probplan.errors import EXIT_INPUT_ERROR, InputError, ProbplanError, SourceL
 from probplan.outcome import SearchResult, Status
 from probplan.pddl.plan import format_plan
 from probplan.task import Task
-from probplan.timing import StageTimes  # the commands time their stages with it
+from probplan.timing import StageTimes
 
 
 def to_stderr(prefix: str = "") -> Callable[[str], None]:

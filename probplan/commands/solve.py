@@ -27,7 +27,7 @@ import argparse
 import resource
 import signal
 
-from probplan.commands.report import StageTimes, check_plan_file, emit, to_stderr
+from probplan.commands.report import check_plan_file, emit, to_stderr
 from probplan.engines.fd_configs import CONFIGS as FD_CONFIGS
 from probplan.engines.fd_configs import DEFAULT_CONFIG as FD_DEFAULT_CONFIG
 from probplan.errors import InputError
@@ -41,6 +41,7 @@ from probplan.search import (
     default_heuristic,
 )
 from probplan.search.monitor import OutOfTime
+from probplan.timing import StageTimes
 
 _ALARM_GRACE = 0.25  # seconds past the deadline before the timer interrupts a stage
 # the contract's keys in the --json object of a run that failed before a search (probplan.cli)

@@ -59,7 +59,7 @@ class MethodOptions:
     candidates: int = 4  # robust: reachable pairs planned for and compared
     samples: int = 32  # valid pairs drawn to estimate success probabilities (0: none)
     seed: int = 0  # of the draws: the same problem gives the same answer
-    goal_cuts: bool = True  # mpv and robust: a goal not reached within the budget is not read again
+    goal_cuts: bool = True  # mpv, robust: a goal not reached within the expansion budget is not read again
 
 
 @dataclass(frozen=True)
@@ -336,7 +336,10 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
     have the wrong goal, and no later reading reads that goal again.  The budget is far
     above what a valid pair of the benchmarks needs, and the next most probable pairs of a
     wrong goal differ from it in the state alone: with pair cuts only, a goal read with a
-    cycle took all 32 readings (stacking at σ = 3: 11 % of the decoded goals)."""
+    cycle took all 32 readings (stacking at σ = 3: 11 % of the decoded goals).  Fast
+    Downward's budget is time, which a loaded machine shortens: its running out says
+    nothing of the goal, so it cuts the pair only."""
+    goal_cuts = options.goal_cuts and options.classical_engine == "probplan"
     tried = 0
     spent = 0.0  # in budgets: expansions over plan_expansions, or FD's seconds over fd_seconds
     share = max(1000, options.plan_expansions // 8)
@@ -361,7 +364,7 @@ def _reachable(decoder: Decoder, task: Task, goal: GoalDistribution, options, li
         if result.plan is not None or result.status is Status.TIMEOUT:
             yield tried, reading, result
             share = min(share, max(1000, 10 * result.expanded))
-        elif result.status is Status.UNSOLVED and options.goal_cuts:
+        elif result.status is Status.UNSOLVED and goal_cuts:
             decoder.exclude_goal(reading)
         budget = dataclasses.replace(options, plan_expansions=share, fd_seconds=options.fd_seconds / 8)
     yield tried, None, None

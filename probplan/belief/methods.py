@@ -375,7 +375,7 @@ def _reading_reason(tried: int) -> str:
         return "a plan for the most probable valid reading of the belief and goal"
     return (
         f"a plan for the valid reading {tried} in order of probability "
-        f"(the {tried - 1} more probable unreachable)"
+        f"(no plan found for the {tried - 1} more probable within the budget)"
     )
 
 

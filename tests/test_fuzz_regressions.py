@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import codecs
+import signal
 import time
 from pathlib import Path
 
+import pytest
+
 from probplan.cli import main
+from probplan.commands.solve import _Alarm
 from probplan.jsonproblem import load_json_problem
 from probplan.pddl.parser import load_domain
+from probplan.search.monitor import OutOfTime
 
 BLOCKS = Path(__file__).resolve().parent.parent / "domains" / "blocksworld"
 
@@ -64,3 +69,19 @@ def test_lone_cr_line_ends_are_line_ends(capsys, tmp_path) -> None:
     )
     assert main(["ground", str(domain), str(problem), "--quiet"]) == 31
     assert capsys.readouterr().err.startswith(f"{problem}:3:9: error: undefined predicate 'clean'")
+
+
+def test_a_time_limit_signal_after_the_work_is_no_internal_error():
+    """The fuzzer's one exit 35: under load the --time-limit timer fired after the solve had
+    finished, in the ``finally`` that stops it, outside any handler (OutOfTime escaped).
+    The alarm raises only while armed; the command disarms it as its work's last step."""
+    alarm = _Alarm()
+    alarm.start(3600)
+    try:
+        with pytest.raises(OutOfTime):
+            signal.raise_signal(signal.SIGALRM)  # armed: the timeout it is
+        alarm.start(3600)
+        alarm.disarm()
+        signal.raise_signal(signal.SIGALRM)  # after the work: ignored
+    finally:
+        alarm.stop()

@@ -165,22 +165,26 @@ def run(args: argparse.Namespace) -> int:
     if args.memory_limit is not None:
         _limit_memory(args.memory_limit)
     limits = Limits()
-    if args.time_limit is not None:
-        limits = Limits.from_seconds(args.time_limit)
-        _start_alarm(args.time_limit + _ALARM_GRACE)
     times = StageTimes()
     task = None
+    alarm = _Alarm()
     try:
+        if args.time_limit is not None:
+            limits = Limits.from_seconds(args.time_limit)
+            alarm.start(args.time_limit + _ALARM_GRACE)
         if args.problem.lower().endswith(".json"):
             from probplan.commands.solve_belief import run_solve
 
-            return run_solve(args)
+            code = run_solve(args)
+            alarm.disarm()
+            return code
         solve = _solve_fd if args.engine == "fd" else _solve_pddl
         task, result = solve(args, limits, times)
+        alarm.disarm()
     except OutOfTime:
         result = SearchResult(Status.TIMEOUT)
     finally:
-        _stop_alarm()
+        alarm.stop()
     return emit(task, result, times, as_json=args.json, plan_file=args.plan_file, quiet=args.quiet)
 
 
@@ -247,16 +251,33 @@ def _solve_fd(args: argparse.Namespace, limits: Limits, times: StageTimes):
     return task, result
 
 
-def _start_alarm(seconds: float) -> None:
-    def interrupt(signum, frame):
-        raise OutOfTime
+class _Alarm:
+    """The time limit as a timer signal that interrupts a stage with OutOfTime.
 
-    signal.signal(signal.SIGALRM, interrupt)
-    signal.setitimer(signal.ITIMER_REAL, max(seconds, 0.001))
+    It raises only while armed: the command disarms it as the last step of the work it
+    guards, so a signal that arrives after that (in the ``finally`` that stops the timer,
+    outside any handler) is ignored instead of escaping as an internal error; one that
+    arrives before is inside the guarded block and becomes the timeout it is."""
 
+    def __init__(self) -> None:
+        self.armed = False
 
-def _stop_alarm() -> None:
-    signal.setitimer(signal.ITIMER_REAL, 0)
+    def start(self, seconds: float) -> None:
+        self.armed = True
+        signal.signal(signal.SIGALRM, self._interrupt)
+        signal.setitimer(signal.ITIMER_REAL, max(seconds, 0.001))
+
+    def _interrupt(self, signum, frame) -> None:
+        if self.armed:
+            self.armed = False
+            raise OutOfTime
+
+    def disarm(self) -> None:
+        self.armed = False
+
+    def stop(self) -> None:
+        self.armed = False
+        signal.setitimer(signal.ITIMER_REAL, 0)
 
 
 def _limit_memory(megabytes: int) -> None:

@@ -297,14 +297,7 @@ class Decoder:
                 index += 1
                 continue
             if self._found:  # exclude the last pair: a state or listed goal atom must differ
-                last = self._found[-1][self.distinct]
-                self._solver.addRow(
-                    1.0 - float(last.sum()),
-                    np.inf,
-                    len(self.distinct),
-                    self.distinct.astype(np.int32),
-                    np.where(last, -1.0, 1.0),
-                )
+                self._exclude(self.distinct, self._found[-1][self.distinct])
             columns = self._solve()
             if columns is None:
                 return
@@ -317,7 +310,11 @@ class Decoder:
         columns = self.goal_column[self.goal.index[in_task]]
         if not len(columns):
             return
-        values = reading.goal[in_task]
+        self._exclude(columns, reading.goal[in_task])
+
+    def _exclude(self, columns: np.ndarray, values: np.ndarray) -> None:
+        """A no-good cut: every later solution differs from ``values`` on ``columns``
+        (Σ_{v=1} (1 − x) + Σ_{v=0} x ≥ 1)."""
         self._solver.addRow(
             1.0 - float(values.sum()),
             np.inf,

@@ -52,7 +52,7 @@ def predict(
     model: BeliefModel, belief: np.ndarray, plan: Sequence[int], *, stop_on_rejection: bool = True
 ) -> np.ndarray:
     """The belief after attempting ``plan`` from ``belief`` (see the module doc)."""
-    belief = np.asarray(belief, dtype=np.float64).copy()
+    belief = np.asarray(belief, dtype=np.float64)
     if not stop_on_rejection:
         for action in plan:
             belief = model.attempt(belief, int(action))
@@ -91,6 +91,25 @@ def _failed(model: BeliefModel, belief: np.ndarray, action: int, applicable: flo
     return belief - applicable * _given_precondition(model, belief, action)
 
 
+def executed(
+    model: BeliefModel, belief: np.ndarray, prefix: Sequence[int], rejected: int | None = None
+) -> np.ndarray:
+    """The belief after ``prefix`` was applied and then ``rejected`` refused: conditioned on
+    every step of the prefix having been applicable and on the rejected action's
+    precondition failing (exact marginals for actions without conditional effects).  A
+    rejection the belief held impossible (applicability 1) leaves the belief as the prefix
+    made it: the look that follows will say more."""
+    belief = np.asarray(belief, dtype=np.float64)
+    for action in prefix:
+        belief = _applied(model, belief, int(action))
+    if rejected is None:
+        return belief
+    applicable = float(model.applicability(belief)[int(rejected)])
+    if applicable >= 1.0:
+        return belief
+    return _failed(model, belief, int(rejected), applicable) / (1.0 - applicable)
+
+
 class BeliefFilter:
     """The posterior over the state in a closed loop: ``observe`` each new look, then tell
     it the plan that was ``attempted`` (or, from an executor that reports where it
@@ -114,37 +133,20 @@ class BeliefFilter:
     def attempted(self, plan: Sequence[int]) -> None:
         """The executor attempted ``plan`` (action indices) since the last look; how far
         it got is not known."""
-        predicted = predict(self.model, self._posterior(), plan, stop_on_rejection=self.stop_on_rejection)
-        self.prior = self.drift + (1.0 - 2.0 * self.drift) * predicted
+        belief = self._posterior()
+        self._predicted(predict(self.model, belief, plan, stop_on_rejection=self.stop_on_rejection))
 
     def executed(self, prefix: Sequence[int], rejected: int | None = None) -> None:
         """The executor applied ``prefix`` (action indices), then rejected ``rejected`` (if
         not None) since the last look: an executor that reports rejections (the
         simulator's) says how far the plan got."""
-        self.prior = self.drift + (1.0 - 2.0 * self.drift) * executed(
-            self.model, self._posterior(), prefix, rejected
-        )
+        self._predicted(executed(self.model, self._posterior(), prefix, rejected))
+
+    def _predicted(self, belief: np.ndarray) -> None:
+        """The prior of the next look: the prediction, each atom drifted (the module doc)."""
+        self.prior = self.drift + (1.0 - 2.0 * self.drift) * belief
 
     def _posterior(self) -> np.ndarray:
         if self.prior is None:
             raise ValueError("a plan before the first observe(): there is no belief to push through it")
         return self.prior
-
-
-def executed(
-    model: BeliefModel, belief: np.ndarray, prefix: Sequence[int], rejected: int | None = None
-) -> np.ndarray:
-    """The belief after ``prefix`` was applied and then ``rejected`` refused: conditioned on
-    every step of the prefix having been applicable and on the rejected action's
-    precondition failing (exact marginals for actions without conditional effects).  A
-    rejection the belief held impossible (applicability 1) leaves the belief as the prefix
-    made it: the look that follows will say more."""
-    belief = np.asarray(belief, dtype=np.float64)
-    for action in prefix:
-        belief = _applied(model, belief, int(action))
-    if rejected is None:
-        return belief
-    applicable = float(model.applicability(belief)[int(rejected)])
-    if applicable >= 1.0:
-        return belief
-    return _failed(model, belief, int(rejected), applicable) / (1.0 - applicable)

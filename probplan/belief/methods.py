@@ -310,11 +310,13 @@ def fd_search(task: Task, options: MethodOptions, limits: Limits, seconds: float
     "unsolved", as a spent expansion budget is, and only ``limits`` make a timeout."""
     from probplan.engines import fd
 
-    own = seconds is not None and (limits.deadline is None or time.monotonic() + seconds < limits.deadline)
-    budget = Limits(time.monotonic() + seconds) if own else Limits(limits.deadline)
+    own = None if seconds is None else time.monotonic() + seconds
+    if own is not None and limits.deadline is not None and own >= limits.deadline:
+        own = None  # the caller's limit comes first
+    budget = Limits(limits.deadline if own is None else own)
     config = options.fd_config or fd.DEFAULT_CONFIG
     result = fd.plan(task, config, search=options.fd_search, limits=budget, downward=options.fd_path)
-    if result.status is Status.TIMEOUT and own:
+    if result.status is Status.TIMEOUT and own is not None:
         return dataclasses.replace(result, status=Status.UNSOLVED)
     return result
 

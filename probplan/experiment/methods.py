@@ -100,35 +100,36 @@ class PlanningController:
 
 @dataclass(eq=False)
 class FilteringController:
-    """mpv on the belief filter's posterior (probplan.belief.filter) of every reading of
-    the episode instead of the last reading alone.  The scene reports the action it
-    rejected (``Observation.failed``), so the filter knows how far each plan got: the
-    prefix before the rejection was applied, the rejected action's precondition failed."""
+    """A planning controller on the belief filter's posterior (probplan.belief.filter) of
+    every reading of the episode instead of the last reading alone.  The scene reports the
+    action it rejected (``Observation.failed``), so the filter knows how far each plan got:
+    the prefix before the rejection was applied, the rejected action's precondition failed."""
 
-    vocabulary: VocabularyTask
-    planner: Planner
-    read: Callable[[Observation], np.ndarray]
-    goal: np.ndarray
-    settings: PlannerSettings
+    planning: PlanningController
     per_step: bool = False
     last: tuple[str, ...] = ()  # the plan decided last, as action names
 
     def __post_init__(self) -> None:
         from probplan.belief.filter import BeliefFilter
 
-        self.tracker = BeliefFilter(self.vocabulary.model)
-        self.index = {a.name: i for i, a in enumerate(self.vocabulary.task.actions)}
+        vocabulary = self.planning.vocabulary
+        self.tracker = BeliefFilter(vocabulary.model)
+        self.index = {a.name: i for i, a in enumerate(vocabulary.task.actions)}
 
     def decide(self, observation: Observation) -> PlanOutcome:
-        reading = np.asarray(self.read(observation), dtype=np.float64)
+        planning, vocabulary = self.planning, self.planning.vocabulary
+        reading = np.asarray(planning.read(observation), dtype=np.float64)
         if self.last:
             stopped = observation.failed[-1] if observation.failed else None
-            end = self.last.index(stopped) if stopped in self.last else len(self.last)
-            rejected = None if stopped is None else self.index[stopped]
-            self.tracker.executed([self.index[a] for a in self.last[:end]], rejected)
+            if stopped in self.last:
+                self.tracker.executed(
+                    [self.index[a] for a in self.last[: self.last.index(stopped)]], self.index[stopped]
+                )
+            else:  # the whole plan ran
+                self.tracker.executed([self.index[a] for a in self.last])
         current = reading.copy()
-        current[self.vocabulary.columns] = self.tracker.observe(self.vocabulary.belief(reading))
-        outcome = self.planner(self.vocabulary, current, self.goal, self.settings)
+        current[vocabulary.columns] = self.tracker.observe(vocabulary.belief(reading))
+        outcome = planning.planner(vocabulary, current, planning.goal, planning.settings)
         self.last = outcome.actions or ()
         return outcome
 
@@ -184,7 +185,9 @@ def controller(
     if method in ("mpv", "robust"):
         return PlanningController(vocabulary, decoded_plan(method), sgn, goal("final"), settings)
     if method == "mpv-filter":
-        return FilteringController(vocabulary, decoded_plan("mpv"), sgn, goal("final"), settings)
+        return FilteringController(
+            PlanningController(vocabulary, decoded_plan("mpv"), sgn, goal("final"), settings)
+        )
     if method == "sp-heuristics":
         rectify = RECTIFIERS[vocabulary.task.domain_name](vocabulary.vocabulary)
         return PlanningController(

@@ -2,6 +2,7 @@
 
     python benchmarks/fd_engine.py [--sets benchmarks benchmarks-large] [--config lama-first]
         [--time-limit 60] [--with-default] [--domain NAME] [--results FILE] [--reuse]
+    python benchmarks/fd_engine.py --root DIR --suite FILE [--with-default] [--results FILE] [--reuse]
     python benchmarks/fd_engine.py --summarize [--results FILE]
 
 For every problem of ../shared/<set>: ``probplan solve --engine fd --fd-config CONFIG`` (our
@@ -15,6 +16,17 @@ search times (from its log).  Runs go to ``--results`` (JSON lines; ``--reuse`` 
 already there), the summary per domain — coverage, the median and worst wall ratio ours /
 driver where the driver needs at least 1 s, ground vs translate — to stdout and to the
 results file's ``.md`` companion.
+
+With ``--suite FILE`` the problems are the suite's lines instead, ``domain-dir/problem.pddl``
+relative to ``--root`` (a checkout of https://github.com/aibasel/downward-benchmarks; lines
+starting with ``#`` are comments), the set named after the suite file's stem; the domain file
+is the directory's ``domain.pddl``, else the problem's own (``domain-P.pddl``,
+``P-domain.pddl`` or ``domain_P.pddl`` for problem ``P.pddl``).  benchmarks/ipc-larger.txt
+is such a suite, its header says how it was chosen:
+
+    git clone https://github.com/aibasel/downward-benchmarks /tmp/downward-benchmarks
+    python benchmarks/fd_engine.py --root /tmp/downward-benchmarks --suite benchmarks/ipc-larger.txt \
+        --with-default --results benchmarks/results/fd-engine-ipc-larger.jsonl
 
 FD's driver comes from the same ``up-fast-downward`` wheel as the search binary (the [fd]
 extra), its translator from ``fast-downward-translate``, both in this virtualenv.
@@ -120,6 +132,22 @@ def _driver_order(search: list[str], domain: Path, problem: Path) -> list[str]:
     return [str(domain), str(problem), *search]
 
 
+def suite_problems(root: Path, suite: Path):
+    """(set, domain, domain file, problem file) for each ``domain-dir/problem.pddl`` line of
+    ``suite``, as ground.problems() yields them for the shared sets."""
+    for line in suite.read_text().splitlines():
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        problem = root / line
+        candidates = ["domain.pddl", f"domain-{problem.name}", f"{problem.stem}-domain.pddl"]
+        candidates.append(f"domain_{problem.name}")
+        domain = next((problem.parent / c for c in candidates if (problem.parent / c).exists()), None)
+        if domain is None:
+            sys.exit(f"{suite}: no domain file for {line} under {root}")
+        yield suite.stem, problem.parent.name, domain, problem
+
+
 def load(path: Path) -> list[Run]:
     if not path.exists():
         return []
@@ -136,7 +164,8 @@ def measure(args: argparse.Namespace) -> None:
     if not args.reuse:
         args.results.write_text("")
     runners = ["engine-fd", "fd-driver"] + (["default"] if args.with_default else [])
-    for number, (set_name, domain_name, domain, problem) in enumerate(problems(args.sets, args.domain)):
+    chosen = suite_problems(args.root, args.suite) if args.suite else problems(args.sets, args.domain)
+    for number, (set_name, domain_name, domain, problem) in enumerate(chosen):
         order = runners if number % 2 == 0 else [runners[1], runners[0], *runners[2:]]
         line = [f"{set_name}/{domain_name}/{problem.name}"]
         for runner in order:
@@ -223,6 +252,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sets", nargs="+", default=["benchmarks", "benchmarks-large"])
     parser.add_argument("--domain")
+    parser.add_argument("--suite", type=Path, help="problems listed in this file, under --root")
+    parser.add_argument("--root", type=Path, help="a downward-benchmarks checkout, for --suite")
     parser.add_argument("--config", default="lama-first", choices=tuple(CONFIGS))
     parser.add_argument("--time-limit", type=float, default=60.0)
     parser.add_argument("--with-default", action="store_true", help="also probplan's pure-Python default")
@@ -230,7 +261,9 @@ def main() -> None:
     parser.add_argument("--reuse", action="store_true")
     parser.add_argument("--summarize", action="store_true")
     args = parser.parse_args()
-    if not SHARED.exists():
+    if args.suite and not args.root:
+        parser.error("--suite needs --root (a downward-benchmarks checkout)")
+    if not args.suite and not SHARED.exists():
         sys.exit(f"no {SHARED}: the benchmark sets live in ../shared")
     if not args.summarize:
         measure(args)

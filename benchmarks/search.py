@@ -8,7 +8,7 @@
     python benchmarks/search.py --generators [--repeat 3]
 
 Default mode: every problem of the sets, with every configuration (ours, and the peers'
-when installed: pyperplan in /work/peers, Fast Downward's driver shipped by
+when installed: pyperplan in /work/peers or ``--peers DIR``, Fast Downward's driver shipped by
 up_fast_downward), one process per run with ``--limit`` seconds and ``--memory`` MB.
 Every plan found is validated by ``probplan validate`` at once, and by pddl-pyvalidator
 (``pyval``) in a separate pass, ``--check-plans``: pyval is pure Python and needs minutes
@@ -50,10 +50,17 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ground import byte_compile_probplan, problems  # noqa: E402  (benchmarks/ground.py)
 
-PEERS = Path("/work/peers")
-PYPERPLAN = PEERS / "bin" / "pyperplan"
-PYVAL = PEERS / "bin" / "pyval"
-FD_DRIVER = PEERS / "lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py"
+
+def use_peers(folder: Path) -> None:
+    """Take pyperplan, pyval and FD's driver from the virtualenv ``folder`` (``--peers``)."""
+    global PEERS, PYPERPLAN, PYVAL, FD_DRIVER
+    PEERS = folder
+    PYPERPLAN = PEERS / "bin" / "pyperplan"
+    PYVAL = PEERS / "bin" / "pyval"
+    FD_DRIVER = PEERS / "lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py"
+
+
+use_peers(Path("/work/peers"))
 PROBPLAN = shutil.which("probplan") or str(Path(sys.prefix) / "bin" / "probplan")
 # --probplan-src DIR runs the probplan package found in DIR (a snapshot of the tree), so that
 # editing the working tree does not change a long benchmark half-way
@@ -557,7 +564,9 @@ def main() -> int:
     parser.add_argument("--check-plans", action="store_true", help="pyval on the stored plans")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--probplan-src", help="run the probplan package in this folder")
+    parser.add_argument("--peers", type=Path, default=PEERS, help="the peers' virtualenv (/work/peers)")
     args = parser.parse_args()
+    use_peers(args.peers)
     global PROBPLAN_SRC
     PROBPLAN_SRC = args.probplan_src
     os.environ.setdefault("PYTHONHASHSEED", "0")

@@ -8,6 +8,13 @@ pyval cannot read (an unsupported requirement, a parse error of its own) is coun
 so "valid" means what it says.  Writes the per-problem verdicts and the counts.
 
     python benchmarks/fd_pyval.py --pyval /tmp/peers/bin/pyval
+    python benchmarks/fd_pyval.py --pyval PYVAL --root DIR --suite FILE [--solved-in RESULTS]
+        [--pyval-seconds 300] [--out FILE]
+
+``--root``/``--suite`` take the problems of a suite file under a downward-benchmarks
+checkout, as benchmarks/fd_engine.py does; ``--solved-in`` (fd_engine.py's JSON lines)
+re-solves only the problems ``--engine fd`` solved there, the others are listed as not
+solved without spending the time limit on them again.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from collections import Counter
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fd_engine import load, suite_problems  # noqa: E402  (benchmarks/fd_engine.py)
 from ground import SHARED, byte_compile_probplan, problems  # noqa: E402  (benchmarks/ground.py)
 
 PYVAL_SECONDS = 300
@@ -38,7 +46,7 @@ def solve(domain: Path, problem: Path, config: str, limit: float) -> tuple[int, 
     return out.returncode, report.get("plan") if out.returncode == 0 else None
 
 
-def pyval(executable: str, domain: Path, problem: Path, plan: list[str]) -> tuple[str, str]:
+def pyval(executable: str, domain: Path, problem: Path, plan: list[str], seconds: float) -> tuple[str, str]:
     """("valid" | "invalid" | "unread", why): unread when pyval cannot read the files or runs out of time."""
     with tempfile.NamedTemporaryFile("w", suffix=".plan") as file:
         file.write("\n".join(plan) + "\n")
@@ -48,10 +56,10 @@ def pyval(executable: str, domain: Path, problem: Path, plan: list[str]) -> tupl
                 [executable, "--json", str(domain), str(problem), file.name],
                 capture_output=True,
                 text=True,
-                timeout=PYVAL_SECONDS,
+                timeout=seconds,
             )
         except subprocess.TimeoutExpired:
-            return "unread", f"pyval took more than {PYVAL_SECONDS} s"
+            return "unread", f"pyval took more than {seconds:g} s"
     try:
         report = json.loads(out.stdout)
     except json.JSONDecodeError:
@@ -75,19 +83,34 @@ def main() -> None:
     parser.add_argument("--config", default="lama-first")
     parser.add_argument("--time-limit", type=float, default=60.0)
     parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--suite", type=Path, help="problems listed in this file, under --root")
+    parser.add_argument("--root", type=Path, help="a downward-benchmarks checkout, for --suite")
+    parser.add_argument("--solved-in", type=Path, help="fd_engine.py results: only what engine-fd solved")
+    parser.add_argument("--pyval-seconds", type=float, default=PYVAL_SECONDS)
     args = parser.parse_args()
-    if not SHARED.exists():
+    if args.suite and not args.root:
+        parser.error("--suite needs --root (a downward-benchmarks checkout)")
+    if not args.suite and not SHARED.exists():
         sys.exit(f"no {SHARED}: the benchmark sets live in ../shared")
     byte_compile_probplan()
     counts: Counter[str] = Counter()
     command = f"python benchmarks/fd_pyval.py --pyval PYVAL --config {args.config}"
-    lines = [f"# {command} --time-limit {args.time_limit:g}"]
-    for set_name, domain_name, domain, problem in problems(args.sets, args.domain):
-        code, plan = solve(domain, problem, args.config, args.time_limit)
-        if plan is None:
-            verdict, reason = f"no plan (exit {code})", ""
-        else:
-            verdict, reason = pyval(args.pyval, domain, problem, plan)
+    if args.suite:
+        command += f" --root DIR --suite {args.suite}"
+    lines = [f"# {command} --time-limit {args.time_limit:g} --pyval-seconds {args.pyval_seconds:g}"]
+    solved = (
+        {(r.set, r.domain, r.problem) for r in load(args.solved_in) if r.runner == "engine-fd" and r.solved}
+        if args.solved_in
+        else None
+    )
+    chosen = suite_problems(args.root, args.suite) if args.suite else problems(args.sets, args.domain)
+    for set_name, domain_name, domain, problem in chosen:
+        plan, verdict, reason = None, "no plan (not solved in --solved-in)", ""
+        if solved is None or (set_name, domain_name, problem.name) in solved:
+            code, plan = solve(domain, problem, args.config, args.time_limit)
+            verdict = f"no plan (exit {code})"
+        if plan is not None:
+            verdict, reason = pyval(args.pyval, domain, problem, plan, args.pyval_seconds)
         counts[verdict.split(" (")[0]] += 1
         line = f"{set_name}/{domain_name}/{problem.name}: {verdict}" + (f" — {reason}" if reason else "")
         lines.append(line)

@@ -187,7 +187,7 @@ def solve(
     defaults, lazy greedy search with hFF); ``limits`` a :class:`Limits`, or seconds from
     the call, as ``--time-limit`` counts them (the search stops at the deadline; parsing
     and grounding are not interrupted).  ``options`` go to :func:`probplan.search.plan`
-    (``weight``, ``preferred``, ``heuristic_costs``, ``progress``).  The plan's ``times``
+    (``weight``, ``preferred``, ``heuristic_costs``, ``goal_agenda``, ``progress``).  The plan's ``times``
     has the parse (files only), ground and search seconds.  A probabilistic ``.json``
     problem is planned on with :func:`belief_problem` and :func:`plan_belief`, not here.
     """

@@ -20,6 +20,8 @@ from collections import defaultdict
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
+from probplan.graph import strongly_connected_components
+
 if TYPE_CHECKING:  # probplan.sas calls this module
     from probplan import sas
 
@@ -41,55 +43,9 @@ def causal_order(task: sas.SASTask) -> list[int]:
                 weights[source][rule.var] += 1
     goal_vars = {v for v, _ in task.goal}
     order: list[int] = []
-    for component in _components(len(task.variables), weights):
+    for component in strongly_connected_components(len(task.variables), weights):
         order.extend(_order_component(component, weights, goal_vars) if len(component) > 1 else component)
     return order
-
-
-def _components(count: int, weights: dict[int, dict[int, int]]) -> list[list[int]]:
-    """Strongly connected components, sources first (Tarjan's algorithm, iterative)."""
-    index: dict[int, int] = {}
-    low: dict[int, int] = {}
-    on_stack: set[int] = set()
-    stack: list[int] = []
-    found: list[list[int]] = []
-    for root in range(count):
-        if root in index:
-            continue
-        work = [(root, iter(sorted(weights.get(root, {}))))]
-        index[root] = low[root] = len(index)
-        stack.append(root)
-        on_stack.add(root)
-        while work:
-            node, successors = work[-1]
-            advanced = False
-            for nxt in successors:
-                if nxt not in index:
-                    index[nxt] = low[nxt] = len(index)
-                    stack.append(nxt)
-                    on_stack.add(nxt)
-                    work.append((nxt, iter(sorted(weights.get(nxt, {})))))
-                    advanced = True
-                    break
-                if nxt in on_stack:
-                    low[node] = min(low[node], index[nxt])
-            if advanced:
-                continue
-            work.pop()
-            if work:
-                parent = work[-1][0]
-                low[parent] = min(low[parent], low[node])
-            if low[node] == index[node]:
-                component = []
-                while True:
-                    member = stack.pop()
-                    on_stack.discard(member)
-                    component.append(member)
-                    if member == node:
-                        break
-                found.append(sorted(component))
-    found.reverse()  # Tarjan finds sinks first
-    return found
 
 
 def _order_component(

@@ -60,6 +60,9 @@ class MethodOptions:
     samples: int = 32  # valid pairs drawn to estimate success probabilities (0: none)
     seed: int = 0  # of the draws: the same problem gives the same answer
     goal_cuts: bool = True  # mpv, robust: a goal not reached within the expansion budget is not read again
+    # sp, mpv, robust with probplan's search: reach the goal atoms layer by layer in their
+    # reasonable order (probplan.search.agenda; docs/belief.md gives the measurements)
+    goal_agenda: bool = False
 
 
 @dataclass(frozen=True)
@@ -297,7 +300,12 @@ def _classical_plan(problem: _Classical, options: MethodOptions, limits: Limits,
 
         budget = Limits(limits.deadline, options.plan_expansions)
         result = classical_plan(
-            problem.task, options.classical_search, options.classical_heuristic, budget, progress=progress
+            problem.task,
+            options.classical_search,
+            options.classical_heuristic,
+            budget,
+            goal_agenda=options.goal_agenda,
+            progress=progress,
         )
     if result.plan is None:
         return result

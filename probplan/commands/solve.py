@@ -52,6 +52,7 @@ _PROBPLAN_OPTIONS = (
     ("--weight", "weight"),
     ("--preferred", "preferred"),
     ("--heuristic-costs", "heuristic_costs"),
+    ("--goal-agenda", "goal_agenda"),
 )
 JSON_ERROR_FIELDS = {"plan": None, "cost": None, "expanded": 0, "generated": 0, "time": {}}
 
@@ -100,6 +101,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         choices=HEURISTIC_COSTS,
         help="what the heuristic counts: the actions' costs, or 1 per action "
         "(default: unit for gbfs and lazy-gbfs, task for the others)",
+    )
+    parser.add_argument(
+        "--goal-agenda",
+        action=argparse.BooleanOptionalAction,
+        help="search for the goal atoms layer by layer in their reasonable order, falling back "
+        "to one search (default: off for PDDL problems, on for belief problems; docs/search.md)",
     )
     parser.add_argument(
         "--engine",
@@ -209,6 +216,7 @@ def _solve_pddl(args: argparse.Namespace, limits: Limits, times: StageTimes):
             weight=args.weight or DEFAULT_WEIGHT,
             preferred=args.preferred,
             heuristic_costs=args.heuristic_costs,
+            goal_agenda=bool(args.goal_agenda),
             progress=progress,
         )
     return task, result

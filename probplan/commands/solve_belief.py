@@ -221,6 +221,7 @@ def _method_options(args: argparse.Namespace, method: str) -> MethodOptions:
         fd_config=args.fd_config,
         fd_search=args.fd_search,
         fd_path=args.fd_path,
+        goal_agenda=MethodOptions.goal_agenda if args.goal_agenda is None else args.goal_agenda,
     )
 
 
@@ -274,7 +275,12 @@ def _reading_report(belief: BeliefProblem, reading) -> dict[str, Any]:
 
 
 def _options(args: argparse.Namespace) -> BeliefSearchOptions:
-    for option, value in (("--heuristic", args.heuristic), ("--preferred", args.preferred)):
+    classical_only = (
+        ("--heuristic", args.heuristic),
+        ("--preferred", args.preferred),
+        ("--goal-agenda", args.goal_agenda),
+    )
+    for option, value in classical_only:
         if value is not None:
             raise InputError(
                 f"{option} is for classical search; the belief planner's heuristic is the "
@@ -320,6 +326,7 @@ def _run_discretized(args, threshold, domain, problem, belief, model, options, l
                 limits,
                 weight=DEFAULT_WEIGHT if args.weight is None else args.weight,
                 preferred=args.preferred,
+                goal_agenda=options.goal_agenda,
             )
     plan = None
     if result.plan is not None:  # the same actions in the belief task (absent: never applicable)

@@ -11,11 +11,13 @@ minimises and why the defaults are what they are.
 
 from __future__ import annotations
 
+import functools
 import mmap
 from collections.abc import Callable
 
 from probplan.errors import InputError, UnsupportedFeature
 from probplan.outcome import Limits, SearchResult, Status
+from probplan.search.agenda import agenda_search
 from probplan.search.best_first import best_first_search, ordering
 from probplan.search.bfs import breadth_first_search
 from probplan.search.heuristics import HEURISTICS, make_heuristic
@@ -100,6 +102,7 @@ def plan(
     weight: float = DEFAULT_WEIGHT,
     preferred: bool | None = None,
     heuristic_costs: str | None = None,
+    goal_agenda: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> SearchResult:
     """Search ``task``; the plan in the result is a tuple of indices into ``task.actions``.
@@ -110,15 +113,48 @@ def plan(
     the heuristic estimates how many actions remain); None takes ``"unit"`` for greedy
     search, which does not minimise cost and finds plans faster aiming at few actions, and
     ``"task"`` for the others, whose cost bounds need it.  ``progress`` receives a line on
-    every new best h (or f bound) and every few seconds.
+    every new best h (or f bound) and every few seconds.  ``goal_agenda`` runs the search
+    layer by layer over the goal atoms in the order of :mod:`probplan.search.agenda`
+    (incomplete, with a fall-back to one search of the whole goal).
     """
     heuristic, heuristic_costs = check_options(
         search, heuristic, weight=weight, preferred=preferred, heuristic_costs=heuristic_costs
     )
-    monitor = Monitor(limits or Limits(), progress)
+    configured = functools.partial(
+        _search,
+        search=search,
+        heuristic=heuristic,
+        weight=weight,
+        preferred=preferred,
+        heuristic_costs=heuristic_costs,
+        progress=progress,
+    )
+    if goal_agenda:
+        # every layer's task has the same actions: their applicability test compiles once
+        return agenda_search(task, functools.partial(configured, compiled=[]), limits or Limits())
+    return configured(task, limits or Limits())
+
+
+def _search(
+    task: Task,
+    limits: Limits,
+    *,
+    search: str,
+    heuristic: str | None,
+    weight: float,
+    preferred: bool | None,
+    heuristic_costs: str,
+    progress: Callable[[str], None] | None,
+    compiled: list[Callable[[int], list[int]]] | None = None,
+) -> SearchResult:
+    """One search of ``task`` with checked options; ``compiled`` (a list of at most one
+    applicability function) reuses, or keeps, the one its actions compile to."""
+    monitor = Monitor(limits, progress)
     reserve = mmap.mmap(-1, _RESERVE_BYTES)
     try:
-        model = SuccessorGenerator(task)
+        model = SuccessorGenerator(task, compiled[0] if compiled else None)
+        if compiled is not None and not compiled:
+            compiled.append(model.applicable)
         if search == "bfs":
             return breadth_first_search(model, monitor)
         evaluator = (

@@ -42,7 +42,9 @@ _LEAF_CHUNK = 8  # leaves per table of all their subsets: 256 entries
 class SuccessorGenerator:
     """Applicable actions and successor states of a task, on int bitsets."""
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, applicable: Callable[[int], list[int]] | None = None) -> None:
+        """``applicable``: the applicability function of a task with the same actions and
+        mutex groups (another initial state or goal), instead of compiling it again."""
         bits = task.bits
         self.task = task
         self.goal_pos = bits.goal_pos
@@ -56,7 +58,7 @@ class SuccessorGenerator:
         self.initial = self._derive(bits.init)
         # True when every successor is ``state & keep[a] | add[a]``: the searches inline it
         self.plain = self.axioms is None and not any(bits.conditional)
-        self.applicable: Callable[[int], list[int]] = compile_applicable(
+        self.applicable: Callable[[int], list[int]] = applicable or compile_applicable(
             action_literals(task),
             task.mutex_groups,
         )

@@ -13,6 +13,7 @@ exactly the true target.  Issue 12's figure: 100 % of ≥ 100 8-block problems, 
     python benchmarks/belief_calibrated.py --blocks 64 --count 10 --timeout 60
     python benchmarks/belief_calibrated.py --blocks 64 --count 10 --timeout 60 --engine fd
     python benchmarks/belief_calibrated.py --blocks 64 --count 10 --max-height 4
+    python benchmarks/belief_calibrated.py --blocks 64 --count 10 --no-goal-agenda
 """
 
 from __future__ import annotations
@@ -112,6 +113,11 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=600, help="seconds per probplan process")
     parser.add_argument("--method", default=None, help="--method for probplan solve (default: its default)")
     parser.add_argument("--engine", default=None, help="--engine for probplan solve (fd: FD's search)")
+    parser.add_argument(
+        "--goal-agenda",
+        action=argparse.BooleanOptionalAction,
+        help="pass --goal-agenda or --no-goal-agenda to probplan solve (default: neither)",
+    )
     parser.add_argument("--probplan", default=str(Path(sys.executable).with_name("probplan")))
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -126,6 +132,8 @@ def main() -> None:
                 command += ["--method", args.method]
             if args.engine:
                 command += ["--engine", args.engine]
+            if args.goal_agenda is not None:
+                command += ["--goal-agenda" if args.goal_agenda else "--no-goal-agenda"]
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             clock = time.perf_counter()
             command += ["--time-limit", str(args.timeout)]

@@ -285,6 +285,7 @@ def _indices(scene: Scene, names: tuple[str, ...] | None) -> tuple[int, ...] | N
 
 
 CP_OPTIONS: dict[str, object] = {}  # --cp-option: BeliefSearchOptions fields over the loop's
+API_OPTIONS: dict[str, object] = {}  # --api-option: MethodOptions fields over their defaults
 
 
 def cp_method(distance: str) -> Method:
@@ -344,7 +345,8 @@ def api_methods() -> dict[str, Method]:
         def plan(scene, observed, goal, truth, true_goal, belief=None):
             model = scene.vocabulary.model
             belief = scene.vocabulary.belief(observed) if belief is None else belief
-            answer = module.plan_on_belief(model, scene.vocabulary.goal(goal), belief, method=name)
+            options = module.MethodOptions(**API_OPTIONS)
+            answer = module.plan_on_belief(model, scene.vocabulary.goal(goal), belief, name, options)
             steps = None if answer.plan is None else tuple(int(a) for a in answer.plan)
             status = str(getattr(answer.status, "value", answer.status))
             return Answer(steps, status, int(getattr(answer, "expanded", 0)))
@@ -666,7 +668,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="FIELD=VALUE",
         help="a BeliefSearchOptions field for cp-l1 and cp-kl, e.g. patience=200 (repeatable)",
     )
+    parser.add_argument(
+        "--api-option",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="a MethodOptions field for the API's methods (mpv, robust, ...), e.g. goal_agenda=true",
+    )
     args = parser.parse_args(argv)
+    for option in args.api_option:
+        name, _, value = option.partition("=")
+        from probplan.belief.methods import MethodOptions
+
+        default = getattr(MethodOptions(), name, None)
+        if default is None or not isinstance(default, bool | int | float | str):
+            parser.error(f"--api-option {option}: not a plain MethodOptions field")
+        API_OPTIONS[name] = value == "true" if isinstance(default, bool) else type(default)(value)
     for option in args.cp_option:
         name, _, value = option.partition("=")
         default = getattr(SETTINGS.belief, name, None)

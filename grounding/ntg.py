@@ -49,6 +49,7 @@ baseline, actions the scene rejected since the state last changed are masked.
 from __future__ import annotations
 
 import math
+import random
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -61,9 +62,11 @@ from torch import nn
 from probplan_grounding.labels import SymbolicStates
 from probplan_grounding.networks import POSITION, field_statistics, mlp
 from probplan_grounding.policy import STOP, PolicyConfig, imitate, load_network, object_encoder, save_network
+from probplan_grounding.reordering import reordered_states
 from probplan_grounding.signature import Signature
 from probplan_grounding.task_graph import END, START, TaskGraph, ValidOrders, node_of
 from probplan_grounding.training import torch_threads
+from probplan_sim.env import StateLayout
 from probplan_sim.symbolic import split_atom
 
 if TYPE_CHECKING:
@@ -83,6 +86,7 @@ class NTGConfig:
     steps: int = 600  # gradient steps in all (epochs: as many as that takes, at most max_epochs)
     max_epochs: int = 400
     threshold: float = 0.5  # an edge is added where completion gives it more
+    reorderings: int = 16  # other valid orders per training demonstration the engine learns along
     seed: int = 0
 
     @property
@@ -115,7 +119,8 @@ class Example:
     """One training demonstration, ready for the network (node and step numbers its own)."""
 
     graph: TaskGraph  # the demonstrated graph (completion's input)
-    states: torch.Tensor  # (steps + 1, state size)
+    path: tuple[int, ...]  # the nodes of the order executed: the demonstrated one, or another valid one
+    states: torch.Tensor  # (steps + 1, state size): the observations along that order
     features: torch.Tensor  # (nodes, node features): what each node's action is
     arguments: torch.Tensor  # int64 (nodes, ARITY), the padding object where none
     adjacency: torch.Tensor  # (nodes, nodes): 1 on the demonstrated edges
@@ -124,7 +129,7 @@ class Example:
     candidates: torch.Tensor  # int64 (C, 6): step, source, target, operator, argument 1, argument 2
     counts: list[int]  # candidates per step
     valid: torch.Tensor  # bool (C,): the candidates that continue a valid order of the task
-    annotated: torch.Tensor  # int64 (steps,): each annotated action, an index into the network's
+    annotated: torch.Tensor  # int64 (steps,): each action of the order, an index into the network's
 
 
 class NTGNetwork(nn.Module):
@@ -322,7 +327,12 @@ class NeuralTaskGraph:
         with torch.random.fork_rng(), torch_threads(1):
             torch.manual_seed(config.seed)
             network = NTGNetwork(signature, actions, config, *field_statistics(signature, x))
-            examples = [_example(network, labelling, demo) for demo in dataset.demos]
+            layout, orders = StateLayout(signature.objects), random.Random(config.seed)
+            examples = [
+                example
+                for demo in dataset.demos
+                for example in _examples(network, labelling, layout, demo, config.reorderings, orders)
+            ]
             imitate(
                 network,
                 len(examples),
@@ -443,42 +453,71 @@ def _at_step(rows: torch.Tensor, step: int) -> torch.Tensor:
     return torch.cat([torch.full((len(rows), 1), step, dtype=torch.int64), rows], dim=1)
 
 
-def _example(network: NTGNetwork, labelling: SymbolicStates, demo: Demonstration) -> Example:
-    """A training demonstration: its graph, the complete graph its task has (the target of
-    completion and the edges the engine chooses among), the candidates of every step."""
+def _examples(
+    network: NTGNetwork,
+    labelling: SymbolicStates,
+    layout: StateLayout,
+    demo: Demonstration,
+    reorderings: int,
+    rng: random.Random,
+) -> list[Example]:
+    """A training demonstration, as executed and along up to ``reorderings`` other valid
+    orders of its task (drawn by ``rng``; grounding/reordering.py composes their
+    observations from the demonstration's states): the engine then sees the states a test
+    scene that starts elsewhere passes through — a wrong item left in its container once
+    another is placed — which the expert's order never shows.  Each has the demonstrated
+    graph (completion's input), the complete graph of the task (completion's target), and
+    the candidates of every step."""
     task, index = labelling.task, labelling.task.atom_index
     graph = TaskGraph.of_demonstration(demo.actions)
     start = task.derive(index[a] for a in demo.atoms(0, labelling.vocabulary))
     goal = frozenset(index[a] for a in demo.task["goal"])
     orders = ValidOrders(graph, task, start, goal)
+    executed = [(demo.actions, demo.states)]
+    seen = {demo.actions}
+    for _ in range(3 * reorderings):  # draws repeat, and some orders cannot be composed
+        if len(executed) > reorderings or (order := orders.sample(rng)) is None:
+            break
+        states = None if order in seen else reordered_states(layout, demo.states, demo.actions, order)
+        seen.add(order)
+        if states is not None:
+            executed.append((order, states))
     complete = graph.with_edges(orders.edges() - graph.edges)
     pairs = _allowed_pairs(graph)
     target = torch.as_tensor([float(tuple(p) in complete.edges) for p in pairs.tolist()])
     # the engine learns to choose among every edge the graph could have, not only the true
     # ones: at test time it chooses among the edges completion predicted, right or wrong
     every = network.candidates(graph.with_edges(map(tuple, pairs.tolist())))
-    blocks, counts, valid = [], [], []
-    continuing = orders.next_actions(demo.actions)
-    for step, here in enumerate(graph.path[:-1]):
-        mine = (every.rows[:, 0] == here).nonzero().squeeze(1)
-        names = [every.names[k] for k in mine.tolist()]
-        valid += [name in continuing[step] or (name == STOP and not continuing[step]) for name in names]
-        blocks.append(_at_step(every.rows[mine], step))
-        counts.append(len(mine))
     features, arguments, adjacency = network.node_tensors(graph)
-    return Example(
-        graph=graph,
-        states=torch.as_tensor(demo.states, dtype=torch.float32),
-        features=features,
-        arguments=arguments,
-        adjacency=adjacency,
-        pairs=pairs,
-        target=target,
-        candidates=torch.cat(blocks),
-        counts=counts,
-        valid=torch.as_tensor(valid),
-        annotated=torch.as_tensor([network.actions.index(a) for a in demo.actions], dtype=torch.int64),
-    )
+    node = {name: k for k, name in enumerate(graph.nodes)}
+    examples = []
+    for actions, states in executed:
+        blocks, counts, valid = [], [], []
+        continuing = orders.next_actions(actions)
+        path = (0, *[node[node_of(a)] for a in actions], graph.end)
+        for step, here in enumerate(path[:-1]):
+            mine = (every.rows[:, 0] == here).nonzero().squeeze(1)
+            names = [every.names[k] for k in mine.tolist()]
+            valid += [name in continuing[step] or (name == STOP and not continuing[step]) for name in names]
+            blocks.append(_at_step(every.rows[mine], step))
+            counts.append(len(mine))
+        examples.append(
+            Example(
+                graph=graph,
+                path=path,
+                states=torch.as_tensor(states, dtype=torch.float32),
+                features=features,
+                arguments=arguments,
+                adjacency=adjacency,
+                pairs=pairs,
+                target=target,
+                candidates=torch.cat(blocks),
+                counts=counts,
+                valid=torch.as_tensor(valid),
+                annotated=torch.as_tensor([network.actions.index(a) for a in actions], dtype=torch.int64),
+            )
+        )
+    return examples
 
 
 def _loss(network: NTGNetwork, batch: Sequence[Example]) -> torch.Tensor:
@@ -502,7 +541,7 @@ def _loss(network: NTGNetwork, batch: Sequence[Example]) -> torch.Tensor:
         steps, nodes = len(example.states), len(example.graph.nodes)
         grid = torch.cartesian_prod(torch.arange(steps), torch.arange(nodes))
         located.append(grid + torch.as_tensor([int(first_state[k]), int(first_node[k])]))
-        at.append(grid[:, 1] == torch.as_tensor(example.graph.path[:-1]).repeat_interleave(nodes))
+        at.append(grid[:, 1] == torch.as_tensor(example.path[:-1]).repeat_interleave(nodes))
         sizes += [nodes] * steps
     localisation = _segment_likelihood(
         network.localise(observed, h, torch.cat([e.arguments for e in batch]), torch.cat(located)),

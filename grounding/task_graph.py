@@ -24,6 +24,7 @@ This module is the part without learning:
 
 from __future__ import annotations
 
+import random
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -148,23 +149,39 @@ class ValidOrders:
         return frozenset(edges)
 
     def next_actions(self, actions: Sequence[str]) -> list[frozenset[str]]:
-        """After each prefix of the demonstrated ``actions`` (the empty one first, the whole
-        last), the actions that continue some valid order: the demonstrated next one and its
-        alternatives (empty after the last: only STOP is valid)."""
+        """After each prefix of ``actions`` (a valid order: the demonstrated one or one of
+        :meth:`sample`'s; the empty prefix first, the whole last), the actions that continue
+        some valid order: the next one of ``actions`` and its alternatives (empty after the
+        last: only STOP is valid)."""
         if not self.valid:
             return [frozenset({a}) for a in actions] + [frozenset()]
         named = {a.name: a for a in self.task.actions}
+        node = {name: k for k, name in enumerate(self.graph.nodes)}
         state, left = self.start, self.initial
         valid = []
-        for step, action in enumerate((*actions, None)):
+        for action in (*actions, None):
             valid.append(
                 frozenset(n for _, n, after, rest in self.moves(state, left) if self.solvable(after, rest))
             )
             if action is not None:
-                k = self.graph.path[step + 1]
+                k = node[node_of(action)]
                 state = self.task.successor(state, named[action])
                 left = left[:k] + (left[k] - 1,) + left[k + 1 :]
         return valid
+
+    def sample(self, rng: random.Random) -> tuple[str, ...] | None:
+        """A valid order drawn step by step, each valid next action equally likely (None
+        when no order is valid): the other orders the complete graph allows, which the
+        engine is trained along too (grounding/reordering.py builds their observations)."""
+        if not self.valid:
+            return None
+        state, left, order = self.start, self.initial, []
+        while any(left):
+            _, name, state, left = rng.choice(
+                [move for move in self.moves(state, left) if self.solvable(move[2], move[3])]
+            )
+            order.append(name)
+        return tuple(order)
 
 
 def complete_edges(

@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import csv
 import json
+import random
 from functools import cache
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -15,9 +17,11 @@ from probplan.cli import main
 from probplan_grounding.labels import SymbolicStates
 from probplan_grounding.ntg import NeuralTaskGraph, NTGConfig
 from probplan_grounding.policy import STOP
+from probplan_grounding.reordering import reordered_states
 from probplan_grounding.signature import Signature
 from probplan_grounding.task_graph import END, START, TaskGraph, ValidOrders, node_of
 from probplan_sim.dataset import Dataset
+from probplan_sim.env import TABLE_TOP, StateLayout
 from probplan_sim.tasks import SortingTask
 
 TWO_ITEMS = (
@@ -147,6 +151,107 @@ def test_a_trained_engine_follows_a_path_graph_to_the_goal_in_unseen_scenes(trai
                 done.append(action)
                 state = outcome.state
             assert TWO_ITEM_TASK.goal() <= env.symbols() and len(done) == 4
+
+
+@cache
+def wrong_item_scenes() -> Dataset:
+    """Four scenes of the two-item task with one item in a wrong container, recorded by the
+    expert, who takes that item out first (seeds 1 and 2: item 0; 3 and 7: item 1)."""
+    from probplan_sim import ObjectSortingEnv, record
+
+    with ObjectSortingEnv(2, shadows=False) as env:
+        return Dataset.of(env, [record(env, TWO_ITEM_TASK, seed=seed, preplaced=1) for seed in (1, 2, 3, 7)])
+
+
+@pytest.fixture(scope="module")
+def trained_with_wrong_items() -> NeuralTaskGraph:
+    table, wrong = two_item_task(), wrong_item_scenes()
+    labelling = SymbolicStates.of(Signature.of(table))
+    training = Dataset(table.domain, table.labels, table.vocabulary, table.demos[:4] + wrong.demos)
+    return NeuralTaskGraph.fit(training, [a.name for a in labelling.task.actions], SMALL)
+
+
+def test_the_engine_takes_an_item_out_of_a_wrong_container_after_placing_another(trained_with_wrong_items):
+    """The demonstration (every item on the table) does item 0 first; the test scenes have
+    item 1 in a wrong container and item 0 on the table, so following the demonstration
+    leaves item 1 wrong once item 0 is placed — a state no training demonstration shows
+    (the expert fixes a wrong item first), only the other valid orders NTG also trains along
+    (grounding/reordering.py).  Trained on the expert's orders alone (``reorderings=0``),
+    the engine stopped at once in both scenes.  On the demonstrated path (completed, the
+    engine still stops once every item is in some container: docs/experiments.md, "NTG").
+    Rejected actions are masked as in the experiments' loop."""
+    from probplan_sim import ObjectSortingEnv
+
+    ntg = trained_with_wrong_items
+    prepared = ntg.prepare(two_item_task().demos[7], complete=False)
+    with ObjectSortingEnv(2, shadows=False) as env:
+        for seed in (10, 11):
+            state = env.reset(TWO_ITEM_TASK, seed=seed, preplaced=1)
+            assert env.symbols() >= {"(ontable item_0)"} and not env.symbols() & TWO_ITEM_TASK.goal()
+            done, rejected = [], []
+            while len(done) < 12 and (action := ntg.next_action(prepared, state, rejected)) != STOP:
+                outcome = env.execute(action)
+                done.append(action)
+                rejected = [] if outcome.succeeded else [*rejected, action]
+                state = outcome.state
+            assert TWO_ITEM_TASK.goal() <= env.symbols(), f"seed {seed}: {done}"
+            assert any(a.startswith("(pick-from-container item_1") for a in done)
+
+
+def test_another_order_observed_reads_as_the_states_the_domain_predicts_along_it():
+    """The observations reordering composes from the demonstration's states are what the
+    scene's own geometry reads as the symbolic states of the new order (Algorithm 1's
+    labels of it); an order the demonstration cannot give poses for is refused."""
+    from probplan_sim.geometry import sorting_atoms
+    from probplan_sim.sorting import BIN, CONTAINERS, ITEM_SHAPES
+    from probplan_sim.tasks import CATEGORIES
+
+    dataset = wrong_item_scenes()
+    demo = dataset.demos[2]  # item 1 starts in container 3: the expert takes it out first
+    assert demo.actions[0] == "(pick-from-container item_1 container_3)"
+    order = (*demo.actions[2:], *demo.actions[:2])  # item 0 first instead
+    signature = Signature.of(dataset)
+    layout, labelling = StateLayout(signature.objects), SymbolicStates.of(signature)
+    states = reordered_states(layout, demo.states, demo.actions, order)
+    labels = labelling(demo.atoms(0, labelling.vocabulary), order)
+    items = TWO_ITEM_TASK.items
+    shapes = [ITEM_SHAPES[CATEGORIES[c]].support_points for c in TWO_ITEM_TASK.categories]
+    assert len(states) == len(order) + 1 and not np.array_equal(states[1:], demo.states[1:])
+    for state, row in zip(states, labels, strict=True):
+        predicted = set(np.asarray(labelling.vocabulary)[row].tolist())
+        held = next((a[9:-1] for a in predicted if a.startswith("(holding")), None)
+        read = sorting_atoms(
+            items,
+            np.array([state[layout.pose(i)] for i in items]),
+            shapes,
+            CONTAINERS,
+            np.array([state[layout.pose(c)] for c in CONTAINERS]),
+            BIN.inner / 2,
+            BIN.floor_top,
+            BIN.rim,
+            held,
+            TABLE_TOP,
+        )
+        assert read == predicted
+    picked_elsewhere = ("(pick-from-table item_1)", *order[1:])
+    assert reordered_states(layout, demo.states, demo.actions, picked_elsewhere) is None
+
+
+def test_a_drawn_order_is_a_valid_order_and_both_orders_are_drawn():
+    dataset = two_item_task()
+    demo = dataset.demos[0]
+    labelling = SymbolicStates.of(Signature.of(dataset))
+    task, index = labelling.task, labelling.task.atom_index
+    graph = TaskGraph.of_demonstration(demo.actions)
+    start = task.derive(index[a] for a in demo.atoms(0, labelling.vocabulary))
+    orders = ValidOrders(graph, task, start, frozenset(index[a] for a in demo.task["goal"]))
+    rng = random.Random(0)
+    drawn = {orders.sample(rng) for _ in range(20)}
+    assert drawn == {demo.actions, (*demo.actions[2:], *demo.actions[:2])}
+    for order in drawn:
+        valid = orders.next_actions(order)
+        assert all(a in n for a, n in zip(order, valid, strict=False)) and valid[-1] == set()
+    assert orders.sample(rng) in drawn
 
 
 def test_a_rejected_action_is_not_chosen_again(trained):

@@ -61,8 +61,10 @@ class MethodOptions:
     seed: int = 0  # of the draws: the same problem gives the same answer
     goal_cuts: bool = True  # mpv, robust: a goal not reached within the expansion budget is not read again
     # sp, mpv, robust with probplan's search: reach the goal atoms layer by layer in their
-    # reasonable order (probplan.search.agenda; docs/belief.md gives the measurements)
-    goal_agenda: bool = False
+    # reasonable order (probplan.search.agenda).  It plans random 64-block towers in seconds
+    # where one search of the whole goal finds nothing in a minute, and is as successful on
+    # the 8-block noise benchmark (docs/belief.md)
+    goal_agenda: bool = True
 
 
 @dataclass(frozen=True)

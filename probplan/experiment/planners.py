@@ -52,6 +52,10 @@ class PlannerSettings:
     classical_search: str = "gbfs"
     classical_heuristic: str = "hff"
     classical_expansions: int = 2000
+    # mpv and robust in the sweeps ran without the goal agenda (the command line's default
+    # for belief problems since): their plans for 8 cubes are as successful either way
+    # (docs/belief.md), and the stored results stay reproducible
+    goal_agenda: bool = False
 
 
 @dataclass(frozen=True)
@@ -169,6 +173,7 @@ def decoded_plan(method: str):
             classical_heuristic=settings.classical_heuristic,
             plan_expansions=settings.classical_expansions,
             samples=32 if method == "robust" else 0,  # mpv needs no draws to plan
+            goal_agenda=settings.goal_agenda,
         )
         answer = plan_on_belief(
             vocabulary.model, vocabulary.goal(goal), vocabulary.belief(current), method, options

@@ -3,6 +3,7 @@ layered search against brute force on random ones (it must stay complete)."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -121,3 +122,20 @@ def test_the_agenda_search_is_complete_and_its_plans_reach_the_goal(task):
         assert result.status is Status.SOLVED
         assert task.is_goal(execute(task, result.plan))
         assert result.cost == sum(task.actions[i].cost for i in result.plan)
+
+
+def test_the_command_line_plans_through_the_agenda_and_refuses_it_where_it_cannot_apply(capsys):
+    from probplan.cli import main
+
+    domain, problem = str(BLOCKS / "domain.pddl"), BLOCKS / "stack-8.pddl"
+    assert main(["solve", domain, str(problem), "--goal-agenda", "--json", "--quiet"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    validation = api.validate(*api.load(domain, problem), record["plan"])
+    assert record["status"] == "solved" and validation.valid
+    assert main(["solve", domain, str(problem), "--goal-agenda", "--engine", "fd"]) == 31
+    assert "--goal-agenda applies to --engine probplan only" in capsys.readouterr().err
+    belief = str(BLOCKS / "stack-8-noisy.json")
+    assert main(["solve", domain, belief, "--method", "cp", "--goal-agenda"]) == 31
+    assert "--goal-agenda is for classical search" in capsys.readouterr().err
+    assert main(["solve", domain, belief, "--no-goal-agenda", "--json", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["status"] == "solved"

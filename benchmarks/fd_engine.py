@@ -110,14 +110,17 @@ def run_driver(config: str, domain: Path, problem: Path, limit: float) -> dict:
         command += ["--plan-file", str(Path(work, "plan")), *_driver_order(search, domain, problem)]
         try:
             wall, cpu, out = timed(command, timeout=limit + 30, cwd=work)
-        except subprocess.TimeoutExpired:
-            return {"solved": False, "exit_code": 23, "wall": limit + 30, "cpu": float("nan")}
-    log = out.stdout
+            log, code = out.stdout, out.returncode
+        except subprocess.TimeoutExpired as killed:
+            # its limit is CPU time, which a loaded machine stretches past the wall-clock
+            # one; the log so far still says whether and how fast the translator finished
+            wall, cpu, code = limit + 30, float("nan"), 23
+            log = killed.stdout.decode() if isinstance(killed.stdout, bytes) else killed.stdout or ""
     translate = _TRANSLATE_DONE.findall(log)
     search_total = _SEARCH_TOTAL.findall(log)
     return {
-        "solved": out.returncode == 0,
-        "exit_code": out.returncode,
+        "solved": code == 0,
+        "exit_code": code,
         "wall": wall,
         "cpu": cpu,
         "front": float(translate[-1][1]) if translate else None,

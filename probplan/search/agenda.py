@@ -18,7 +18,13 @@ search then runs once per layer, from where the last one ended, for every goal a
 that layer and the layers before (negative goals and derived ones with the last), and
 the plans are joined.  That is incomplete — a layer's search can end where the rest of
 the goal is unreachable — so a layer that fails hands over to one search for the whole
-goal from the initial state, with what is left of the limits.
+goal from the initial state, with what is left of the limits.  A layer can also be far
+harder than the whole goal: in IPC blocks probBLOCKS-17-0 the goal tower's bottom block
+stands on one the tower needs near its top, no goal atom says to move it first, and the
+eleventh layer's search ran 26 000 expansions without a plan where one search of the
+whole goal needs 4 500.  So a layer gets at most ``LAYER_MIN_EXPANSIONS`` or
+``LAYER_GROWTH`` times the expansions of the layers before it, whichever is more, and
+hands over when it needs more.
 """
 
 from __future__ import annotations
@@ -31,6 +37,10 @@ from probplan.outcome import Limits, SearchResult, Status
 from probplan.task import Action, Task
 
 Search = Callable[[Task, Limits], SearchResult]
+# A layer's expansion budget: at least this many, or this many times the layers' before
+# (the 8-block and 64-block towers' layers take 2-133 expansions each)
+LAYER_MIN_EXPANSIONS = 1000
+LAYER_GROWTH = 4
 
 
 def goal_agenda(task: Task) -> tuple[tuple[int, ...], ...]:
@@ -47,7 +57,8 @@ def goal_agenda(task: Task) -> tuple[tuple[int, ...], ...]:
 
 def agenda_search(task: Task, search: Search, limits: Limits) -> SearchResult:
     """``search`` layer by layer along :func:`goal_agenda` (plain ``search`` when there is
-    one layer), falling back to ``search`` on the whole task when a layer finds no plan."""
+    one layer), falling back to ``search`` on the whole task when a layer finds no plan
+    within its budget."""
     layers = goal_agenda(task)
     if len(layers) <= 1:
         return search(task, limits)
@@ -58,7 +69,7 @@ def agenda_search(task: Task, search: Search, limits: Limits) -> SearchResult:
         last = depth == len(layers)
         goal = tuple(sorted(g for layer in layers[:depth] for g in layer))
         sub = _replace(task, state, goal, task.goal_neg if last else ())
-        result = search(sub, _rest(limits, expanded))
+        result = search(sub, _layer_limits(limits, expanded))
         expanded += result.expanded
         generated += result.generated
         evaluated += result.statistics.get("evaluated", 0)
@@ -142,6 +153,12 @@ def _layers(goals: Sequence[int], before: dict[int, set[int]]) -> tuple[tuple[in
 def _replace(task: Task, state: frozenset[int], goal_pos: tuple[int, ...], goal_neg: tuple[int, ...]) -> Task:
     basic = frozenset(a for a in state if a < task.num_basic)
     return replace(task, init=basic, goal_pos=goal_pos, goal_neg=goal_neg)
+
+
+def _layer_limits(limits: Limits, expanded: int) -> Limits:
+    own = max(LAYER_MIN_EXPANSIONS, LAYER_GROWTH * expanded)
+    rest = _rest(limits, expanded).max_expansions
+    return Limits(limits.deadline, own if rest is None else min(own, rest))
 
 
 def _rest(limits: Limits, expanded: int) -> Limits:

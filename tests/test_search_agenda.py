@@ -139,3 +139,16 @@ def test_the_command_line_plans_through_the_agenda_and_refuses_it_where_it_canno
     assert "--goal-agenda is for classical search" in capsys.readouterr().err
     assert main(["solve", domain, belief, "--no-goal-agenda", "--json", "--quiet"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "solved"
+
+
+def test_a_layer_over_its_expansion_budget_hands_over_to_the_whole_goal(monkeypatch):
+    from probplan.search import agenda
+
+    task = api.load_task(BLOCKS / "domain.pddl", BLOCKS / "stack-8.pddl")
+    assert plan(task, goal_agenda=True).statistics["agenda_fallback"] is False
+    monkeypatch.setattr(agenda, "LAYER_MIN_EXPANSIONS", 3)  # the first layer needs more
+    result = plan(task, goal_agenda=True)
+    assert result.status is Status.SOLVED and result.statistics["agenda_fallback"] is True
+    assert task.is_goal(execute(task, result.plan))
+    limited = plan(task, goal_agenda=True, limits=Limits(max_expansions=5))
+    assert limited.status is Status.UNSOLVED and limited.expanded <= 5

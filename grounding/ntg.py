@@ -41,9 +41,13 @@ Observations are the scene's state vector, as for the SGN and the policy baselin
 object is embedded by the SGN's object modules (grounding/networks.py, through the policy
 baseline's ``object_encoder``), one encoder for observations and node states alike.  The
 engine is trained on the complete graphs of the training tasks (so that the edge classifier
-learns to choose among several outgoing edges); ``complete=False`` at test time runs it on
-the demonstrated path alone, the ablation without graph completion.  Like the policy
-baseline, actions the scene rejected since the state last changed are masked.
+learns to choose among several outgoing edges), along each training demonstration and up to
+``NTGConfig.reorderings`` other valid orders of its task (``ValidOrders.sample``; their
+observations composed from the demonstration's own states, grounding/reordering.py): the
+expert's order alone never shows a state that a test scene starting elsewhere reaches, such
+as a wrong item left in its container once another is placed.  ``complete=False`` at test
+time runs the engine on the demonstrated path alone, the ablation without graph completion.
+Like the policy baseline, actions the scene rejected since the state last changed are masked.
 """
 
 from __future__ import annotations

@@ -79,7 +79,8 @@ def test_completion_can_only_add_edges_between_nodes_of_the_graph():
             graph.with_edges([bad])
 
 
-def test_the_complete_graph_and_the_next_actions_are_every_valid_order_and_nothing_else():
+def valid_orders_of_the_first_demonstration():
+    """The first two-item demonstration, its path graph and the valid orders of its task."""
     dataset = two_item_task()
     demo = dataset.demos[0]
     labelling = SymbolicStates.of(Signature.of(dataset))
@@ -87,7 +88,11 @@ def test_the_complete_graph_and_the_next_actions_are_every_valid_order_and_nothi
     graph = TaskGraph.of_demonstration(demo.actions)
     start = task.derive(index[a] for a in demo.atoms(0, labelling.vocabulary))
     goal = frozenset(index[a] for a in demo.task["goal"])
-    orders = ValidOrders(graph, task, start, goal)
+    return demo, graph, ValidOrders(graph, task, start, goal)
+
+
+def test_the_complete_graph_and_the_next_actions_are_every_valid_order_and_nothing_else():
+    demo, graph, orders = valid_orders_of_the_first_demonstration()
     named = {(graph.nodes[i], graph.nodes[j]) for i, j in orders.edges()}
     pick0, put0, pick1, put1 = (
         "(pick item_0)",
@@ -238,13 +243,7 @@ def test_another_order_observed_reads_as_the_states_the_domain_predicts_along_it
 
 
 def test_a_drawn_order_is_a_valid_order_and_both_orders_are_drawn():
-    dataset = two_item_task()
-    demo = dataset.demos[0]
-    labelling = SymbolicStates.of(Signature.of(dataset))
-    task, index = labelling.task, labelling.task.atom_index
-    graph = TaskGraph.of_demonstration(demo.actions)
-    start = task.derive(index[a] for a in demo.atoms(0, labelling.vocabulary))
-    orders = ValidOrders(graph, task, start, frozenset(index[a] for a in demo.task["goal"]))
+    demo, _, orders = valid_orders_of_the_first_demonstration()
     rng = random.Random(0)
     drawn = {orders.sample(rng) for _ in range(20)}
     assert drawn == {demo.actions, (*demo.actions[2:], *demo.actions[:2])}
